@@ -1,0 +1,419 @@
+"""Zero-sum Markov games: the scalar rules interface and its compiled, batched form.
+
+A rule author writes a game once as plain Python (:class:`Rules`); :func:`compile_game`
+walks the reachable states into a :class:`TabularGame` whose arrays are indexed
+``[s, a, o, k]`` (state, first player's action, second player's action, outcome). Every
+other part of haml works on the compiled form, on a batch of ``B`` sessions at once:
+states, actions and rewards are ``(B,)`` arrays.
+
+The quintuple ``<S, A, O, T, R>`` of the paper (section 2) maps to: ``states``,
+``n_actions = (A, O)``, ``prob``/``next_state`` (T) and ``reward`` (R, to the first
+player; the second player receives its negation).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Hashable, Sequence
+from typing import Protocol, runtime_checkable
+
+import attrs
+import numba
+import numpy as np
+
+__all__ = [
+    "BOTH",
+    "FIRST",
+    "SECOND",
+    "GameDefinitionError",
+    "Rules",
+    "TabularGame",
+    "compile_game",
+]
+
+#: Mover codes: who chooses an action in a state.
+FIRST, SECOND, BOTH = 0, 1, 2
+_MOVER_NAMES = {FIRST: "first", SECOND: "second", BOTH: "both"}
+
+_PROBABILITY_TOLERANCE = 1e-9
+
+
+class GameDefinitionError(ValueError):
+    """The rules of a game are inconsistent (probabilities, rewards, movers, actions)."""
+
+
+@runtime_checkable
+class Rules(Protocol):
+    """The rules of a two-player zero-sum Markov game, written for one state at a time.
+
+    States are hashable (a ``typing.NamedTuple`` reads best). In a state where only one
+    player moves, the rules ignore the other player's action: ``transitions`` must give
+    the same outcomes whatever that action is.
+
+    Attributes
+    ----------
+    n_actions : tuple[int, int]
+        ``(A, O)``: the number of actions of the first and of the second player.
+    horizon : int or None
+        Games longer than this many steps are truncated: a draw, not a terminal state.
+    """
+
+    n_actions: tuple[int, int]
+    horizon: int | None
+
+    def initial_states(self) -> Sequence[tuple[float, Hashable]]:
+        """The initial-state distribution as ``(probability, state)`` pairs."""
+        ...
+
+    def mover(self, state: Hashable) -> int:
+        """Who moves in ``state``: :data:`FIRST`, :data:`SECOND` or :data:`BOTH`."""
+        ...
+
+    def transitions(
+        self, state: Hashable, a: int, o: int
+    ) -> Sequence[tuple[float, Hashable, float, bool]]:
+        """Outcomes ``(probability, next_state, reward, terminal)`` of ``(a, o)`` in ``state``.
+
+        ``reward`` is the first player's; when ``terminal`` is true the game ends and
+        ``next_state`` is not expanded.
+        """
+        ...
+
+    def render(self, state: Hashable) -> str:
+        """A text rendering of ``state``."""
+        ...
+
+
+def _array_field(dtype):
+    return attrs.field(converter=lambda x: np.asarray(x, dtype=dtype), eq=False, repr=False)
+
+
+@attrs.frozen
+class TabularGame:
+    """A zero-sum Markov game compiled into arrays, simulated on a batch of sessions.
+
+    Shapes, with ``S`` states, ``A`` and ``O`` actions and ``K`` outcomes at most:
+
+    - ``next_state``, ``prob``, ``reward``, ``terminal``: ``(S, A, O, K)``; outcomes with
+      probability 0 are padding. A terminal outcome's ``next_state`` is its own state
+      (never used: the game ends).
+    - ``mover``: ``(S,)`` of :data:`FIRST`, :data:`SECOND`, :data:`BOTH`.
+    - ``initial_state``, ``initial_prob``: ``(K0,)``, the initial-state distribution.
+
+    ``reward`` is paid to the first player; the second player receives ``-reward``.
+    """
+
+    next_state: np.ndarray = _array_field(np.int64)
+    prob: np.ndarray = _array_field(np.float64)
+    reward: np.ndarray = _array_field(np.float64)
+    terminal: np.ndarray = _array_field(np.bool_)
+    mover: np.ndarray = _array_field(np.int8)
+    initial_state: np.ndarray = _array_field(np.int64)
+    initial_prob: np.ndarray = _array_field(np.float64)
+    horizon: int | None = attrs.field(default=None)
+    states: tuple = attrs.field(default=(), eq=False, repr=False)
+    rules: Rules | None = attrs.field(default=None, eq=False, repr=False)
+    name: str = "game"
+    _index: dict = attrs.field(init=False, eq=False, repr=False)
+    _initial_cdf: np.ndarray = attrs.field(init=False, eq=False, repr=False)
+
+    def __attrs_post_init__(self):
+        _validate_tabular(self)
+        for array in (self.next_state, self.prob, self.reward, self.terminal, self.mover,
+                      self.initial_state, self.initial_prob):
+            array.setflags(write=False)
+        object.__setattr__(self, "_index", {state: i for i, state in enumerate(self.states)})
+        object.__setattr__(self, "_initial_cdf", np.cumsum(self.initial_prob))
+
+    # -- shape ---------------------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        """``S``, the number of reachable states."""
+        return self.next_state.shape[0]
+
+    @property
+    def n_actions(self) -> tuple[int, int]:
+        """``(A, O)``."""
+        return self.next_state.shape[1], self.next_state.shape[2]
+
+    @property
+    def is_alternating(self) -> bool:
+        """True when every state has a single mover (an alternating Markov game)."""
+        return bool(np.all(self.mover != BOTH))
+
+    def state_id(self, state: Hashable) -> int:
+        """The integer id of a rules-level ``state``."""
+        try:
+            return self._index[state]
+        except KeyError:
+            raise ValueError(f"state {state!r} is not a reachable state of {self.name}") from None
+
+    def render(self, state_id: int) -> str:
+        """Text rendering of a state id (through the rules when they are known)."""
+        if self.rules is not None and self.states:
+            return self.rules.render(self.states[int(state_id)])
+        return f"state {int(state_id)} (mover {_MOVER_NAMES[int(self.mover[state_id])]})"
+
+    # -- batched simulation ----------------------------------------------------------
+    def reset(self, n_sessions: int, rng) -> np.ndarray:
+        """Initial states ``(B,)`` for ``n_sessions`` sessions, drawn from ``rng``.
+
+        ``rng`` is a :class:`numpy.random.Generator` or any object with its
+        ``random(size)`` method (for example :class:`haml.random.SessionStreams`).
+        """
+        n = _check_sessions(n_sessions)
+        u = rng.random((n,))
+        return self.initial_state[_sample_index(self._initial_cdf, u)]
+
+    def step(self, states, actions, other_actions, rng):
+        """One simultaneous step of every session.
+
+        Parameters
+        ----------
+        states, actions, other_actions : array_like of int, shape (B,)
+            Current state ids, the first player's and the second player's actions.
+        rng : numpy.random.Generator or SessionStreams
+            One uniform per session is drawn to sample the outcome.
+
+        Returns
+        -------
+        next_states : ndarray (B,) int64
+        rewards : ndarray (B,) float64, to the first player
+        terminal : ndarray (B,) bool
+        """
+        u = rng.random((len(states),))
+        return _step(self.next_state, self.prob, self.reward, self.terminal,
+                     np.asarray(states, np.int64), np.asarray(actions, np.int64),
+                     np.asarray(other_actions, np.int64), u)
+
+    def check_actions(self, states, actions, other_actions) -> None:
+        """Raise ``ValueError`` if any id is out of range (use at a public boundary)."""
+        A, O = self.n_actions
+        for name, x, hi in (("states", states, self.n_states), ("actions", actions, A),
+                            ("other_actions", other_actions, O)):
+            x = np.asarray(x)
+            if x.size and (x.min() < 0 or x.max() >= hi):
+                raise ValueError(f"{name} must lie in [0, {hi}), got {x!r}")
+
+    # -- views -----------------------------------------------------------------------
+    def swapped(self) -> TabularGame:
+        """The same game seen by the second player: actions ``(O, A)``, rewards negated.
+
+        Arrays become ``[s, o, a, k]``; the mover codes FIRST and SECOND trade places.
+        """
+        mover = np.where(self.mover == FIRST, SECOND,
+                         np.where(self.mover == SECOND, FIRST, BOTH))
+        return TabularGame(
+            next_state=self.next_state.transpose(0, 2, 1, 3).copy(),
+            prob=self.prob.transpose(0, 2, 1, 3).copy(),
+            reward=-self.reward.transpose(0, 2, 1, 3),
+            terminal=self.terminal.transpose(0, 2, 1, 3).copy(),
+            mover=mover, initial_state=self.initial_state, initial_prob=self.initial_prob,
+            horizon=self.horizon, states=self.states, rules=None,
+            name=f"{self.name} (second player's view)")
+
+    def as_seen_by(self, player: int) -> TabularGame:
+        """This game from ``player``'s side (0: itself; 1: :meth:`swapped`)."""
+        if player not in (0, 1):
+            raise ValueError(f"player must be 0 or 1, got {player!r}")
+        return self if player == 0 else self.swapped()
+
+
+def _check_sessions(n_sessions) -> int:
+    if isinstance(n_sessions, bool) or not isinstance(n_sessions, int | np.integer):
+        raise TypeError(f"n_sessions must be an int, got {n_sessions!r}")
+    if n_sessions < 1:
+        raise ValueError(f"n_sessions must be at least 1, got {n_sessions!r}")
+    return int(n_sessions)
+
+
+def _sample_index(cdf, u):
+    return np.minimum(np.searchsorted(cdf, u, side="right"), len(cdf) - 1)
+
+
+@numba.njit(cache=True)
+def _step(next_state, prob, reward, terminal, s, a, o, u):
+    n = s.shape[0]
+    s2 = np.empty(n, np.int64)
+    r = np.empty(n, np.float64)
+    done = np.empty(n, np.bool_)
+    K = prob.shape[3]
+    for b in range(n):
+        sb, ab, ob = s[b], a[b], o[b]
+        acc = 0.0
+        k = 0
+        # inverse CDF over the outcomes; the last non-padding outcome absorbs rounding
+        last = 0
+        for j in range(K):
+            p = prob[sb, ab, ob, j]
+            if p > 0.0:
+                last = j
+                acc += p
+                if u[b] < acc:
+                    break
+        k = last
+        s2[b] = next_state[sb, ab, ob, k]
+        r[b] = reward[sb, ab, ob, k]
+        done[b] = terminal[sb, ab, ob, k]
+    return s2, r, done
+
+
+def _validate_tabular(g: TabularGame) -> None:
+    shape = g.next_state.shape
+    if g.next_state.ndim != 4:
+        raise GameDefinitionError(f"next_state must have shape (S, A, O, K), got {shape}")
+    for name in ("prob", "reward", "terminal"):
+        if getattr(g, name).shape != shape:
+            raise GameDefinitionError(
+                f"{name} must have the shape of next_state {shape}, got {getattr(g, name).shape}")
+    S = shape[0]
+    if g.mover.shape != (S,):
+        raise GameDefinitionError(f"mover must have shape ({S},), got {g.mover.shape}")
+    if not np.isin(g.mover, (FIRST, SECOND, BOTH)).all():
+        raise GameDefinitionError(f"mover codes must be 0, 1 or 2, got {np.unique(g.mover)}")
+    if g.next_state.size and (g.next_state.min() < 0 or g.next_state.max() >= S):
+        raise GameDefinitionError("next_state ids must lie in [0, S)")
+    if not np.all(np.isfinite(g.reward)):
+        bad = np.argwhere(~np.isfinite(g.reward))[0]
+        raise GameDefinitionError(
+            f"reward must be finite, got {g.reward[tuple(bad)]!r} at [s, a, o, k] = {bad.tolist()}")
+    if np.any(g.prob < 0) or not np.all(np.isfinite(g.prob)):
+        raise GameDefinitionError("prob must be finite and non-negative")
+    sums = g.prob.sum(axis=3)
+    bad = np.abs(sums - 1.0) > _PROBABILITY_TOLERANCE
+    if bad.any():
+        s, a, o = np.argwhere(bad)[0]
+        raise GameDefinitionError(
+            f"transition probabilities must sum to 1, got {sums[s, a, o]!r} "
+            f"in state {s} for actions ({a}, {o})")
+    if g.initial_state.ndim != 1 or g.initial_state.shape != g.initial_prob.shape:
+        raise GameDefinitionError("initial_state and initial_prob must be 1-d of one length")
+    if len(g.initial_state) == 0:
+        raise GameDefinitionError("the initial-state distribution is empty")
+    if abs(g.initial_prob.sum() - 1.0) > _PROBABILITY_TOLERANCE or np.any(g.initial_prob < 0):
+        raise GameDefinitionError(
+            f"initial-state probabilities must be non-negative and sum to 1, "
+            f"got {g.initial_prob.tolist()}")
+    if g.horizon is not None and (isinstance(g.horizon, bool) or not isinstance(
+            g.horizon, int | np.integer) or g.horizon < 1):
+        raise GameDefinitionError(f"horizon must be a positive int or None, got {g.horizon!r}")
+
+
+def compile_game(rules: Rules, *, max_states: int = 1_000_000, name: str | None = None
+                 ) -> TabularGame:
+    """Walk the states reachable from ``rules.initial_states()`` into a :class:`TabularGame`.
+
+    States are numbered in breadth-first order from the initial states. Outcomes of one
+    ``(s, a, o)`` that lead to the same ``(next_state, reward, terminal)`` are merged.
+
+    Raises
+    ------
+    GameDefinitionError
+        If probabilities do not sum to 1, a reward is not finite, a mover code or an action
+        count is invalid, or a single-mover state's outcomes depend on the ignored action.
+    ValueError
+        If more than ``max_states`` states are reachable.
+    """
+    n_actions = tuple(getattr(rules, "n_actions", ()))
+    if len(n_actions) != 2 or not all(
+            isinstance(n, int | np.integer) and not isinstance(n, bool) and n >= 1
+            for n in n_actions):
+        raise GameDefinitionError(
+            f"rules.n_actions must be two positive ints (A, O), got {n_actions!r}")
+    A, O = (int(n) for n in n_actions)
+    horizon = getattr(rules, "horizon", None)
+
+    initial = [(float(p), s) for p, s in rules.initial_states()]
+    index: dict = {}
+    order: list = []
+
+    def intern(state):
+        if state not in index:
+            if len(order) >= max_states:
+                raise ValueError(f"more than max_states={max_states} states are reachable")
+            index[state] = len(order)
+            order.append(state)
+        return index[state]
+
+    for _, state in initial:
+        intern(state)
+    table: list = []  # per state: A x O lists of merged (p, s2, r, terminal)
+    movers: list[int] = []
+    i = 0
+    while i < len(order):
+        state = order[i]
+        mover = rules.mover(state)
+        if mover not in (FIRST, SECOND, BOTH):
+            raise GameDefinitionError(
+                f"rules.mover must return FIRST, SECOND or BOTH, got {mover!r} for {state!r}")
+        movers.append(int(mover))
+        rows = []
+        for a in range(A):
+            row = []
+            for o in range(O):
+                merged: dict = {}
+                for p, s2, r, term in rules.transitions(state, a, o):
+                    p, r, term = float(p), float(r), bool(term)
+                    if not math.isfinite(r):
+                        raise GameDefinitionError(
+                            f"reward must be finite, got {r!r} in state {state!r} "
+                            f"for actions ({a}, {o})")
+                    if not (math.isfinite(p) and p >= 0):
+                        raise GameDefinitionError(
+                            f"probability must be finite and >= 0, got {p!r} in state "
+                            f"{state!r} for actions ({a}, {o})")
+                    if p == 0:
+                        continue
+                    key = (None if term else intern(s2), r, term)
+                    merged[key] = merged.get(key, 0.0) + p
+                total = sum(merged.values())
+                if abs(total - 1.0) > _PROBABILITY_TOLERANCE:
+                    raise GameDefinitionError(
+                        f"transition probabilities must sum to 1, got {total!r} in state "
+                        f"{state!r} for actions ({a}, {o})")
+                row.append([(p, i if k[0] is None else k[0], k[1], k[2])
+                            for k, p in merged.items()])
+            rows.append(row)
+        _check_ignored_action(rows, mover, state)
+        table.append(rows)
+        i += 1
+
+    S = len(order)
+    K = max(len(cell) for rows in table for row in rows for cell in row)
+    next_state = np.zeros((S, A, O, K), np.int64)
+    prob = np.zeros((S, A, O, K))
+    reward = np.zeros((S, A, O, K))
+    terminal = np.zeros((S, A, O, K), np.bool_)
+    for s, rows in enumerate(table):
+        next_state[s] = s
+        for a, row in enumerate(rows):
+            for o, cell in enumerate(row):
+                for k, (p, s2, r, term) in enumerate(cell):
+                    next_state[s, a, o, k] = s2
+                    prob[s, a, o, k] = p
+                    reward[s, a, o, k] = r
+                    terminal[s, a, o, k] = term
+    init_p: dict = {}
+    for p, state in initial:
+        init_p[index[state]] = init_p.get(index[state], 0.0) + p
+    return TabularGame(
+        next_state=next_state, prob=prob, reward=reward, terminal=terminal,
+        mover=np.array(movers, np.int8), initial_state=np.array(list(init_p), np.int64),
+        initial_prob=np.array(list(init_p.values())), horizon=horizon,
+        states=tuple(order), rules=rules,
+        name=name or getattr(rules, "name", type(rules).__name__))
+
+
+def _check_ignored_action(rows, mover, state) -> None:
+    """In a single-mover state, the outcomes must not depend on the other player's action."""
+    if mover == BOTH:
+        return
+    A, O = len(rows), len(rows[0])
+    for a in range(A):
+        for o in range(O):
+            ref = rows[a][0] if mover == FIRST else rows[0][o]
+            if sorted(rows[a][o]) != sorted(ref):
+                who = "second" if mover == FIRST else "first"
+                raise GameDefinitionError(
+                    f"in state {state!r} only the {_MOVER_NAMES[mover]} player moves, but the "
+                    f"outcome of actions ({a}, {o}) depends on the {who} player's action")

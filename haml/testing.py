@@ -1,0 +1,182 @@
+"""Conformance checks anyone can run on their own game, solver, heuristic or learner.
+
+Each ``check_*`` function raises :class:`ConformanceError` with a message saying what is
+wrong, and returns None when the part conforms. Use them in your own test suite::
+
+    from haml.testing import check_game, check_solver
+    check_game(compile_game(MyRules()))
+    check_solver(MySolver())
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from haml.game import BOTH, FIRST, SECOND, TabularGame, compile_game
+
+__all__ = ["ConformanceError", "check_game", "check_rules", "check_solver"]
+
+
+class ConformanceError(AssertionError):
+    """A part does not honour its protocol."""
+
+
+def check_game(game: TabularGame, *, n_sessions: int = 64, n_steps: int = 200, seed: int = 0
+               ) -> None:
+    """Check a compiled game: shapes, probabilities, rewards, movers, and its simulator.
+
+    Verifies that every ``(s, a, o)`` has outcome probabilities summing to 1, finite
+    rewards, next states in range, the ignored action of a single-mover state changing
+    nothing, and that ``reset``/``step`` return arrays of the documented shapes and dtypes
+    whose outcomes have positive probability in the model.
+    """
+    if not isinstance(game, TabularGame):
+        raise ConformanceError(f"expected a TabularGame, got {type(game).__name__}")
+    S, A, O, _ = game.prob.shape
+    sums = game.prob.sum(axis=3)
+    if not np.allclose(sums, 1.0, atol=1e-9):
+        raise ConformanceError(f"transition probabilities do not sum to 1 (max error "
+                               f"{np.abs(sums - 1).max():.3g})")
+    if not np.all(np.isfinite(game.reward)):
+        raise ConformanceError("rewards are not all finite")
+    if game.next_state.min() < 0 or game.next_state.max() >= S:
+        raise ConformanceError("next_state ids out of range")
+    for s in range(S):
+        m = game.mover[s]
+        key = _outcome_key(game, s)
+        if m == FIRST and any(key[a][o] != key[a][0] for a in range(A) for o in range(O)):
+            raise ConformanceError(f"state {s}: only the first player moves, but the second "
+                                   "player's action changes the outcome")
+        if m == SECOND and any(key[a][o] != key[0][o] for a in range(A) for o in range(O)):
+            raise ConformanceError(f"state {s}: only the second player moves, but the first "
+                                   "player's action changes the outcome")
+        if m not in (FIRST, SECOND, BOTH):
+            raise ConformanceError(f"state {s}: invalid mover code {m}")
+
+    rng = np.random.default_rng(seed)
+    states = game.reset(n_sessions, rng)
+    if states.shape != (n_sessions,) or states.dtype.kind != "i":
+        raise ConformanceError(f"reset returned {states.shape} {states.dtype}, "
+                               f"expected ({n_sessions},) int")
+    if not np.all(np.isin(states, game.initial_state[game.initial_prob > 0])):
+        raise ConformanceError("reset returned a state outside the initial distribution")
+    for _ in range(n_steps):
+        a = rng.integers(A, size=n_sessions)
+        o = rng.integers(O, size=n_sessions)
+        s2, r, done = game.step(states, a, o, rng)
+        for name, x, kind in (("next_states", s2, "i"), ("rewards", r, "f"),
+                              ("terminal", done, "b")):
+            if x.shape != (n_sessions,) or x.dtype.kind != kind:
+                raise ConformanceError(f"step returned {name} of {x.shape} {x.dtype}")
+        for b in range(n_sessions):
+            k = game.prob[states[b], a[b], o[b]] > 0
+            match = ((game.reward[states[b], a[b], o[b]] == r[b])
+                     & (game.terminal[states[b], a[b], o[b]] == done[b]) & k)
+            if not done[b]:
+                match &= game.next_state[states[b], a[b], o[b]] == s2[b]
+            if not match.any():
+                raise ConformanceError(
+                    f"step from state {states[b]} with actions ({a[b]}, {o[b]}) returned an "
+                    "outcome that has no probability in the model")
+        states = np.where(done, game.reset(n_sessions, rng), s2)
+
+
+def _outcome_key(game, s):
+    A, O = game.n_actions
+    out = []
+    for a in range(A):
+        row = []
+        for o in range(O):
+            k = game.prob[s, a, o] > 0
+            row.append(sorted(zip(game.prob[s, a, o][k].round(12), game.next_state[s, a, o][k],
+                                  game.reward[s, a, o][k], game.terminal[s, a, o][k],
+                                  strict=True)))
+        out.append(row)
+    return out
+
+
+def check_rules(rules, **kwargs) -> TabularGame:
+    """Compile scalar ``rules`` and check the result with :func:`check_game`; returns it.
+
+    Also checks that the compiled arrays reproduce ``rules.transitions`` exactly.
+    """
+    game = compile_game(rules)
+    check_game(game, **kwargs)
+    A, O = game.n_actions
+    for s, state in enumerate(game.states):
+        for a in range(A):
+            for o in range(O):
+                want: dict = {}
+                for p, s2, r, term in rules.transitions(state, a, o):
+                    if p > 0:
+                        key = (None if term else game.state_id(s2), float(r), bool(term))
+                        want[key] = want.get(key, 0.0) + p
+                got: dict = {}
+                for k in np.flatnonzero(game.prob[s, a, o] > 0):
+                    term = bool(game.terminal[s, a, o, k])
+                    key = (None if term else int(game.next_state[s, a, o, k]),
+                           float(game.reward[s, a, o, k]), term)
+                    got[key] = got.get(key, 0.0) + game.prob[s, a, o, k]
+                if want.keys() != got.keys() or any(
+                        abs(want[k] - got[k]) > 1e-12 for k in want):
+                    raise ConformanceError(
+                        f"compiled outcomes of state {state!r}, actions ({a}, {o}) differ "
+                        f"from the rules: {got} != {want}")
+    return game
+
+
+def check_solver(solver, *, n_games: int = 200, max_actions: int = 6, seed: int = 0,
+                 atol: float = 1e-9) -> None:
+    """Check a stage-game solver on random and degenerate matrices.
+
+    The strategy must have shape ``(N, A)``, lie on the simplex and guarantee the value
+    against every pure reply (``min_o pi @ M[:, o] >= v - atol * scale``); the value must
+    be at most the min-max (``max_a M[a, o]`` minimised over o) and at least the max-min.
+    """
+    rng = np.random.default_rng(seed)
+    matrices = []
+    for _ in range(n_games):
+        A, O = rng.integers(1, max_actions + 1, size=2)
+        kind = rng.integers(4)
+        if kind == 0:
+            m = rng.normal(size=(A, O)) * 10 ** rng.uniform(-2, 3)
+        elif kind == 1:
+            m = rng.integers(-2, 3, size=(A, O)).astype(float)
+        elif kind == 2:
+            m = np.full((A, O), rng.normal())
+        else:
+            m = np.outer(rng.normal(size=A), rng.normal(size=O))
+        matrices.append(m)
+    for m in matrices:
+        _check_one(solver, m[None], atol)
+    # a batch of equal shapes, solved at once, must match one-by-one solution
+    batch = rng.normal(size=(16, 4, 3))
+    v, pi = solver.solve(batch)
+    if np.shape(v) != (16,) or np.shape(pi) != (16, 4):
+        raise ConformanceError(f"batch of (16, 4, 3) gave value {np.shape(v)} and strategy "
+                               f"{np.shape(pi)}, expected (16,) and (16, 4)")
+    for i in range(16):
+        vi, _ = solver.solve(batch[i:i + 1])
+        if abs(vi[0] - v[i]) > atol * max(1.0, np.abs(batch[i]).max()):
+            raise ConformanceError("solving in a batch changes the value of a game")
+
+
+def _check_one(solver, m, atol):
+    v, pi = solver.solve(m)
+    v, pi = np.asarray(v), np.asarray(pi)
+    A, O = m.shape[1:]
+    if v.shape != (1,) or pi.shape != (1, A):
+        raise ConformanceError(f"matrix {A}x{O}: got value {v.shape}, strategy {pi.shape}")
+    scale = max(1.0, np.abs(m).max())
+    tol = atol * scale
+    if np.any(pi < -atol) or abs(pi.sum() - 1.0) > atol:
+        raise ConformanceError(f"strategy {pi[0]} is not on the simplex for\n{m[0]}")
+    guaranteed = (pi[0] @ m[0]).min()
+    if guaranteed < v[0] - tol:
+        raise ConformanceError(
+            f"strategy guarantees {guaranteed} < value {v[0]} against a pure reply for\n{m[0]}")
+    maxmin = m[0].min(axis=1).max()
+    minmax = m[0].max(axis=0).min()
+    if not (maxmin - tol <= v[0] <= minmax + tol):
+        raise ConformanceError(
+            f"value {v[0]} outside [max-min {maxmin}, min-max {minmax}] for\n{m[0]}")

@@ -88,7 +88,7 @@ def _array_field(dtype):
     return attrs.field(converter=lambda x: np.asarray(x, dtype=dtype), eq=False, repr=False)
 
 
-@attrs.frozen
+@attrs.frozen(eq=False)
 class TabularGame:
     """A zero-sum Markov game compiled into arrays, simulated on a batch of sessions.
 
@@ -145,7 +145,7 @@ class TabularGame:
         """The integer id of a rules-level ``state``."""
         try:
             return self._index[state]
-        except KeyError:
+        except (KeyError, TypeError):
             raise ValueError(f"state {state!r} is not a reachable state of {self.name}") from None
 
     def render(self, state_id: int) -> str:
@@ -159,11 +159,10 @@ class TabularGame:
         """Initial states ``(B,)`` for ``n_sessions`` sessions, drawn from ``rng``.
 
         ``rng`` is a :class:`numpy.random.Generator` or any object with its
-        ``random(size)`` method (for example :class:`haml.random.SessionStreams`).
+        ``random(size)`` method (for example :class:`haml.streams.SessionStreams`).
         """
         n = _check_sessions(n_sessions)
-        u = rng.random((n,))
-        return self.initial_state[_sample_index(self._initial_cdf, u)]
+        return _sample_from(self.initial_state, self._initial_cdf, rng.random((n,)))
 
     def step(self, states, actions, other_actions, rng):
         """One simultaneous step of every session.
@@ -227,8 +226,18 @@ def _check_sessions(n_sessions) -> int:
     return int(n_sessions)
 
 
-def _sample_index(cdf, u):
-    return np.minimum(np.searchsorted(cdf, u, side="right"), len(cdf) - 1)
+@numba.njit(cache=True)
+def _sample_from(values, cdf, u):
+    """``values[k]`` with ``k`` the inverse-CDF index of each uniform in ``u``."""
+    n = u.shape[0]
+    out = np.empty(n, values.dtype)
+    last = cdf.shape[0] - 1
+    for b in range(n):
+        k = 0
+        while k < last and u[b] >= cdf[k]:
+            k += 1
+        out[b] = values[k]
+    return out
 
 
 @numba.njit(cache=True)

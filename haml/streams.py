@@ -15,6 +15,8 @@ the Python loop over sessions happens once per refill, not once per step.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["SessionStreams", "spawn_generators"]
@@ -70,13 +72,19 @@ class SessionStreams:
 
     def random(self, size) -> np.ndarray:
         """Uniforms in [0, 1) of shape ``size``; ``size[0]`` must be the number of sessions."""
-        size = (size,) if np.isscalar(size) else tuple(size)
+        if isinstance(size, int | np.integer):
+            size = (int(size),)
+        else:
+            size = tuple(size)
         if not size or size[0] != self.n_sessions:
             raise ValueError(
                 f"size must start with the number of sessions {self.n_sessions}, got {size}")
-        per_session = int(np.prod(size[1:], dtype=np.int64))
+        per_session = math.prod(size[1:])
         if per_session > self.buffer_size:
-            return np.stack([g.random(size[1:]) for g in self.generators])
+            out = np.empty((self.n_sessions, per_session))
+            for b, g in enumerate(self.generators):
+                g.random(out=out[b])
+            return out.reshape(size)
         if self._position + per_session > self.buffer_size:
             for b, g in enumerate(self.generators):
                 self._buffer[b] = g.random(self.buffer_size)

@@ -1,0 +1,88 @@
+"""Session-steps per second of HAMMQ against a uniform random opponent on soccer.
+
+For each batch size B, plays whole games with haml's composable parts (the learner, the
+heuristic, the random player, the compiled game and ``haml.play``) and prints one JSON
+line ``{"sessions": B, "moves": ..., "session_steps_per_s": x}``. A session-step is one
+step of one session that is still playing (idle sessions are not counted).
+
+With ``--reference PATH`` (default: ../shared/bench/reference_loop.py when it exists),
+the reference compiled loop runs in the same process run, and each line gains the ratio
+``haml / reference``: compare ratios, not absolute figures (the machine is shared).
+
+Run:  python benchmarks/throughput.py [--sessions 1 30 1000] [--moves alternating]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from games.soccer import soccer  # noqa: E402
+from haml.learners import hammq  # noqa: E402
+from haml.play import UniformRandom, play  # noqa: E402
+from haml.streams import SessionStreams  # noqa: E402
+from heuristics.policy import PolicyHeuristic  # noqa: E402
+from heuristics.soccer import soccer_heuristic_policy  # noqa: E402
+
+DEFAULT_REFERENCE = ROOT.parent / "shared" / "bench" / "reference_loop.py"
+
+
+def measure(n_sessions: int, moves: str, min_steps: int, seed: int = 0) -> dict:
+    """Session-steps per second of HAMMQ vs random at ``n_sessions`` sessions."""
+    game = soccer(moves=moves)
+    learner = hammq(game, PolicyHeuristic.for_game(game, soccer_heuristic_policy(game, 0)))
+    opponent = UniformRandom.for_game(game, 1)
+    play(game, learner, opponent, 2, SessionStreams.from_seed(seed, n_sessions),
+         progress=False)  # compile, or load numba's on-disk cache
+    n_games = max(2, int(np.ceil(min_steps / n_sessions / 30)))
+    rng = SessionStreams.from_seed(seed, n_sessions)
+    t0 = time.perf_counter()
+    outcomes = play(game, learner, opponent, n_games, rng, progress=False)
+    seconds = time.perf_counter() - t0
+    steps = int(outcomes.lengths.sum())
+    return {"sessions": n_sessions, "moves": moves, "session_steps_per_s": steps / seconds,
+            "steps": steps, "seconds": seconds}
+
+
+def reference(path: Path) -> float | None:
+    """The reference loop's session-steps per second, or None if it cannot run."""
+    if not path.exists():
+        return None
+    out = subprocess.run([sys.executable, str(path), "--sessions", "30", "--matches", "100"],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])["session_steps_per_s"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sessions", type=int, nargs="+", default=[1, 30, 1000])
+    parser.add_argument("--moves", nargs="+", default=["alternating"],
+                        choices=["alternating", "simultaneous"])
+    parser.add_argument("--min-steps", type=int, default=600_000,
+                        help="session-steps to time per measurement")
+    parser.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE)
+    args = parser.parse_args()
+    ref = reference(args.reference)
+    if ref is not None:
+        print(json.dumps({"reference_session_steps_per_s": ref}))
+    for moves in args.moves:
+        for b in args.sessions:
+            row = measure(b, moves, min_steps=args.min_steps if b > 1 else args.min_steps // 10)
+            if ref is not None:
+                row["ratio_to_reference"] = row["session_steps_per_s"] / ref
+            print(json.dumps(row), flush=True)
+    if ref is not None:
+        print(json.dumps({"reference_session_steps_per_s": reference(args.reference)}))
+
+
+if __name__ == "__main__":
+    main()

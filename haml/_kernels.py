@@ -1,0 +1,208 @@
+"""Compiled kernels of the learner skeleton: gathers, scatters and Q updates on batches.
+
+Kernels trust their inputs (validation happens at the public boundary). ``q`` is
+``(B, S, A, O)`` from the learner's own side; ``role`` is ``(S,)`` with 0 = the learner
+moves alone, 1 = the opponent moves alone, 2 = both move. In a single-mover state the
+rules ignore the other player's action, so one experience updates the whole slice of
+that action: ``q[b, s, a, :]`` (role 0) or ``q[b, s, :, o]`` (role 1).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def gather(q, s):
+    """``m[b] = q[b, s[b]]``: ``(B, A, O)``."""
+    n = s.shape[0]
+    A, O = q.shape[2], q.shape[3]
+    m = np.empty((n, A, O))
+    for b in range(n):
+        m[b] = q[b, s[b]]
+    return m
+
+
+@numba.njit(cache=True)
+def gather_flat(q, sess, s):
+    """``m[i] = q[sess[i], s[i]]`` for flat index lists: ``(N, A, O)``."""
+    n = s.shape[0]
+    A, O = q.shape[2], q.shape[3]
+    m = np.empty((n, A, O))
+    for i in range(n):
+        m[i] = q[sess[i], s[i]]
+    return m
+
+
+@numba.njit(cache=True)
+def add_scaled(m, h, xi):
+    """``m[b] + xi[b] * h[b]``: the scores of eq. 5, ``(B, A, O)``."""
+    out = np.empty_like(m)
+    for b in range(m.shape[0]):
+        out[b] = m[b] + xi[b] * h[b]
+    return out
+
+
+@numba.njit(cache=True)
+def gather_rows(pi, s):
+    """``out[b] = pi[b, s[b]]``: ``(B, A)``."""
+    n = s.shape[0]
+    out = np.empty((n, pi.shape[2]))
+    for b in range(n):
+        out[b] = pi[b, s[b]]
+    return out
+
+
+@numba.njit(cache=True)
+def scatter_flat(v, pi, sess, s, value, strategy):
+    """``v[sess[i], s[i]] = value[i]``; ``pi[sess[i], s[i]] = strategy[i]``."""
+    for i in range(s.shape[0]):
+        v[sess[i], s[i]] = value[i]
+        pi[sess[i], s[i]] = strategy[i]
+
+
+@numba.njit(cache=True)
+def scatter(v, pi, s, value, strategy):
+    """``v[b, s[b]] = value[b]``; ``pi[b, s[b]] = strategy[b]``."""
+    for b in range(s.shape[0]):
+        v[b, s[b]] = value[b]
+        pi[b, s[b]] = strategy[b]
+
+
+@numba.njit(cache=True)
+def minimax_target(v, r, s2, terminal, gamma):
+    """``r + gamma * V(s')``, or ``r`` when terminal (Table 1)."""
+    n = r.shape[0]
+    out = np.empty(n)
+    for b in range(n):
+        out[b] = r[b] if terminal[b] else r[b] + gamma * v[b, s2[b]]
+    return out
+
+
+@numba.njit(cache=True)
+def sarsa_target(q, r, s2, a2, o2, terminal, gamma):
+    """``r + gamma * Q(s', a', o')`` with the next actions actually chosen, or ``r``."""
+    n = r.shape[0]
+    out = np.empty(n)
+    for b in range(n):
+        out[b] = r[b] if terminal[b] else r[b] + gamma * q[b, s2[b], a2[b], o2[b]]
+    return out
+
+
+@numba.njit(cache=True)
+def _slice_update(q, role, b, s, a, o, target, step):
+    """Move ``q[b, s, slice]`` toward ``target`` by ``step``; the slice follows the mover."""
+    r = role[s]
+    if r == 0:
+        for j in range(q.shape[3]):
+            q[b, s, a, j] += step * (target - q[b, s, a, j])
+    elif r == 1:
+        for i in range(q.shape[2]):
+            q[b, s, i, o] += step * (target - q[b, s, i, o])
+    else:
+        q[b, s, a, o] += step * (target - q[b, s, a, o])
+
+
+@numba.njit(cache=True)
+def _slice_add(q, role, b, s, a, o, amount):
+    r = role[s]
+    if r == 0:
+        for j in range(q.shape[3]):
+            q[b, s, a, j] += amount
+    elif r == 1:
+        for i in range(q.shape[2]):
+            q[b, s, i, o] += amount
+    else:
+        q[b, s, a, o] += amount
+
+
+@numba.njit(cache=True)
+def update(q, role, s, a, o, target, alpha, mask):
+    """``Q(s, a, o) += alpha (target - Q(s, a, o))`` for the masked sessions (Table 1)."""
+    for b in range(s.shape[0]):
+        if mask[b]:
+            _slice_update(q, role, b, s[b], a[b], o[b], target[b], alpha[b])
+
+
+@numba.njit(cache=True)
+def visit_counts(visits, role, s, a, o, mask):
+    """Counts of the pairs about to be updated, then increment them: ``(B,)`` int64."""
+    n = s.shape[0]
+    out = np.empty(n, np.int64)
+    for b in range(n):
+        out[b] = visits[b, s[b], a[b], o[b]]
+        if mask[b]:
+            r = role[s[b]]
+            if r == 0:
+                for j in range(visits.shape[3]):
+                    visits[b, s[b], a[b], j] += 1
+            elif r == 1:
+                for i in range(visits.shape[2]):
+                    visits[b, s[b], i, o[b]] += 1
+            else:
+                visits[b, s[b], a[b], o[b]] += 1
+    return out
+
+
+@numba.njit(cache=True)
+def spread_update(q, role, indices, weights, s, a, o, target, alpha, mask):
+    """Minimax-QS spreading [Ribeiro et al. 2002]: the experience at ``s`` also updates
+    every similar state ``indices[s, k]`` with rate ``alpha * weights[s, k]``, "as if the
+    real experience actually was <s~, a, s', r>". Returns the touched states ``(B, K)``
+    (``-1`` where nothing was touched)."""
+    n = s.shape[0]
+    K = indices.shape[1]
+    touched = np.full((n, K), -1, np.int64)
+    for b in range(n):
+        if not mask[b]:
+            continue
+        for k in range(K):
+            w = weights[s[b], k]
+            if w > 0.0:
+                t = indices[s[b], k]
+                _slice_update(q, role, b, t, a[b], o[b], target[b], alpha[b] * w)
+                touched[b, k] = t
+    return touched
+
+
+@numba.njit(cache=True)
+def trace_update(q, role, tr_s, tr_a, tr_o, tr_w, tr_n, s, a, o, target, alpha, decay,
+                 mask, ended):
+    """Minimax-Q(lambda) [Banerjee et al. 2001] with accumulating traces.
+
+    The TD error of the visited pair, ``delta = target - Q(s, a, o)``, is added with
+    weight ``alpha * e_k`` to every earlier pair ``k`` of the game, whose trace has decayed
+    to ``e_k = (gamma lambda)^(t - k)``; the visited pair itself then moves toward the
+    target as in Table 1 and joins the trace. Traces are kept as a per-session list of
+    capacity ``L`` (the oldest, smallest trace is dropped when full) and cleared when a
+    game ends. Returns the states whose Q changed ``(B, L)``, ``-1`` for none.
+    """
+    n, L = tr_s.shape
+    touched = np.full((n, L), -1, np.int64)
+    for b in range(n):
+        if not mask[b]:
+            continue
+        delta = target[b] - q[b, s[b], a[b], o[b]]
+        m = tr_n[b]
+        for k in range(m):
+            tr_w[b, k] *= decay
+            _slice_add(q, role, b, tr_s[b, k], tr_a[b, k], tr_o[b, k],
+                       alpha[b] * delta * tr_w[b, k])
+            touched[b, k] = tr_s[b, k]
+        if ended[b]:
+            tr_n[b] = 0
+            continue
+        if m == L:  # drop the oldest (smallest) trace
+            for k in range(L - 1):
+                tr_s[b, k] = tr_s[b, k + 1]
+                tr_a[b, k] = tr_a[b, k + 1]
+                tr_o[b, k] = tr_o[b, k + 1]
+                tr_w[b, k] = tr_w[b, k + 1]
+            m = L - 1
+        tr_s[b, m] = s[b]
+        tr_a[b, m] = a[b]
+        tr_o[b, m] = o[b]
+        tr_w[b, m] = 1.0
+        tr_n[b] = m + 1
+    return touched

@@ -1,0 +1,141 @@
+"""Action choice rules: from the scores of the current states to sampled actions.
+
+A rule receives, for a batch of sessions,
+
+- ``scores (B, A, O)``: the matrix the greedy choice is taken on, ``Q + xi * H`` (eq. 5);
+- ``strategy (B, A)``: the maximin strategy of ``scores`` (one-hot in alternating states,
+  eq. 3; mixed in simultaneous states, eq. 2);
+- ``step``: the learner's step count ``(B,)`` (schedules are functions of it);
+- ``rng``: the source of uniforms (``rng.random((B, k))``);
+
+and returns the actions ``(B,)``. Greedy play samples ``strategy``; exploration mixes in
+something else.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import attrs
+import numba
+import numpy as np
+
+from haml.schedules import Schedule, as_schedule, batch_values
+
+__all__ = ["Boltzmann", "EpsilonGreedy", "Exploration", "Greedy", "sample_strategy"]
+
+
+@runtime_checkable
+class Exploration(Protocol):
+    """``choose(scores (B, A, O), strategy (B, A), step (B,), rng) -> actions (B,)``."""
+
+    def choose(self, scores, strategy, step, rng) -> np.ndarray: ...
+
+
+@numba.njit(cache=True)
+def _epsilon_greedy(strategy, epsilon, u):
+    n, A = strategy.shape
+    out = np.empty(n, np.int64)
+    for b in range(n):
+        if u[b, 0] < epsilon[b]:
+            a = int(u[b, 1] * A)
+            out[b] = a if a < A else A - 1
+        else:
+            acc = 0.0
+            a = A - 1
+            for i in range(A):
+                acc += strategy[b, i]
+                if u[b, 1] < acc:
+                    a = i
+                    break
+            # a strategy whose mass sums slightly below 1 gives the last positive action
+            if a == A - 1 and strategy[b, A - 1] <= 0.0:
+                for i in range(A - 1, -1, -1):
+                    if strategy[b, i] > 0.0:
+                        a = i
+                        break
+            out[b] = a
+    return out
+
+
+def sample_strategy(strategy, u) -> np.ndarray:
+    """Sample one action per row of ``strategy (B, A)`` by inverse CDF of uniforms ``u (B,)``."""
+    u2 = np.zeros((len(u), 2))
+    u2[:, 0] = 1.0  # never explore
+    u2[:, 1] = u
+    return _epsilon_greedy(np.ascontiguousarray(strategy), np.zeros(len(u)), u2)
+
+
+def _epsilon_value(instance, attribute, value):
+    for t in (0, 1, 10**6):
+        e = value(t)
+        if not 0.0 <= float(np.asarray(e)) <= 1.0:
+            raise ValueError(f"epsilon must lie in [0, 1] at every step, got {e!r} at step {t}")
+
+
+@attrs.frozen
+class EpsilonGreedy:
+    """Eq. 4 and eq. 5: a uniformly random action with probability ``epsilon``, else greedy.
+
+    ``epsilon`` is the probability of a random action (the paper's ``1 - p``; with the
+    paper's p = 0.2 read as Littman's "explor" 0.2, see docs/reproduction.md). Greedy is
+    a sample of the maximin strategy (the argmax in alternating states). A random action
+    is uniform over all actions, the greedy one included. Draws two uniforms per session.
+    """
+
+    epsilon: Schedule = attrs.field(default=0.2,
+                                    converter=lambda e: as_schedule(e, "epsilon"),
+                                    validator=_epsilon_value)
+
+    #: the rule reads only ``strategy``: learners may pass ``scores=None``
+    uses_scores = False
+
+    def choose(self, scores, strategy, step, rng):
+        """Actions ``(B,)``: random with probability epsilon(step), else from ``strategy``."""
+        n = strategy.shape[0]
+        return _epsilon_greedy(strategy, batch_values(self.epsilon, step, n),
+                               rng.random((n, 2)))
+
+
+@attrs.frozen
+class Greedy:
+    """Always the maximin strategy (no exploration): epsilon-greedy with epsilon = 0."""
+
+    uses_scores = False
+
+    def choose(self, scores, strategy, step, rng):
+        """Actions ``(B,)`` sampled from ``strategy``; draws two uniforms per session."""
+        n = strategy.shape[0]
+        return _epsilon_greedy(strategy, np.zeros(n), rng.random((n, 2)))
+
+
+def _temperature_value(instance, attribute, value):
+    for t in (0, 1, 10**6):
+        x = float(np.asarray(value(t)))
+        if not x > 0:
+            raise ValueError(f"temperature must be > 0 at every step, got {x!r} at step {t}")
+
+
+@attrs.frozen
+class Boltzmann:
+    """Boltzmann (softmax) exploration [Kaelbling et al. 1996], a rule of section 4.
+
+    ``P(a) ∝ exp(min_o scores[a, o] / temperature)``: the worst-case score of each action,
+    as in eq. 3. Every action keeps a positive probability, so every pair is visited
+    infinitely often (the condition of Theorem 1). Draws two uniforms per session.
+    """
+
+    temperature: Schedule = attrs.field(default=1.0,
+                                        converter=lambda t: as_schedule(t, "temperature"),
+                                        validator=_temperature_value)
+
+    def choose(self, scores, strategy, step, rng):
+        """Actions ``(B,)`` sampled from the softmax of the worst-case scores."""
+        n = scores.shape[0]
+        temp = np.asarray(self.temperature(step), dtype=np.float64)
+        z = scores.min(axis=2) / np.reshape(temp, (-1, 1) if temp.ndim else ())
+        z -= z.max(axis=1, keepdims=True)
+        p = np.exp(z)
+        p /= p.sum(axis=1, keepdims=True)
+        u = rng.random((n, 2))
+        return _epsilon_greedy(p, np.zeros(n), np.column_stack([np.ones(n), u[:, 1]]))

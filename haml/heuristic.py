@@ -1,0 +1,61 @@
+"""The heuristic protocol (HAMMQ, section 4) and the transition record players learn from.
+
+A heuristic provider returns ``H_t(s, a, o)`` for the current states of a batch. It
+enters the action choice only (eq. 5: ``argmax_a min_o [Q + xi H]``), never the value
+update: that is what Theorem 1 rests on. A provider may learn from each transition
+("Update the values of H_t", Table 2). Providers live in the ``heuristics`` package;
+this module only fixes their shape.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["Heuristic", "LearningHeuristic", "Transition"]
+
+
+class Transition(NamedTuple):
+    """One step of every session of a batch, seen from one player's side.
+
+    All fields have shape ``(B,)``. ``actions`` are the player's own, ``other_actions``
+    the opponent's, ``rewards`` the player's own (the second player receives the
+    negated reward of the game). ``terminal``: the game ended in a terminal state (no
+    bootstrap). ``truncated``: the game was cut by its horizon (a draw; the target still
+    bootstraps from ``next_states``). ``active``: the sessions that take part in this
+    step (a session that has played all its games idles until the batch is done).
+    """
+
+    states: np.ndarray
+    actions: np.ndarray
+    other_actions: np.ndarray
+    rewards: np.ndarray
+    next_states: np.ndarray
+    terminal: np.ndarray
+    truncated: np.ndarray
+    active: np.ndarray
+
+
+@runtime_checkable
+class Heuristic(Protocol):
+    """``values(states (B,), q (B, A, O)) -> H (B, A, O)`` for the learner's current states.
+
+    ``q`` is the learner's current ``Q(s, ., .)`` at those states (eq. 6 is defined from
+    it). The returned array must be finite; it is only read, never stored by the learner.
+    """
+
+    def values(self, states: np.ndarray, q: np.ndarray) -> np.ndarray: ...
+
+
+@runtime_checkable
+class LearningHeuristic(Heuristic, Protocol):
+    """A heuristic that keeps per-session state and learns from the transitions."""
+
+    def reset(self, n_sessions: int, rng) -> None:
+        """Start ``n_sessions`` fresh sessions (draw any initial values from ``rng``)."""
+        ...
+
+    def observe(self, transition: Transition) -> None:
+        """Update ``H_t`` from one step of the batch (Table 2)."""
+        ...

@@ -1,0 +1,523 @@
+"""One learner skeleton and its named variants: Minimax-Q, HAMMQ and section 3's family.
+
+The skeleton (:class:`MinimaxLearner`) does, for a batch of ``B`` sessions:
+
+1. **act** (eq. 5): scores ``Q(s, ., .) + xi * H_t(s, ., .)``; their maximin strategy by
+   the stage-game solver of the state's mover (eq. 3 in alternating states, eq. 2 in
+   simultaneous ones); an exploration rule (eq. 4) samples the action.
+2. **observe** a transition: update ``H_t`` if the heuristic learns (Table 2), move
+   ``Q(s, a, o)`` toward a target, recompute ``V`` and the policy of the updated states.
+
+The variants differ only in the target and in which pairs one experience updates:
+
+============================  ==========================================================
+``minimax_q`` (Table 1)       target ``r + gamma V(s')``
+``hammq`` (Table 2)           Minimax-Q with a heuristic in the action choice
+``minimax_sarsa``             target ``r + gamma Q(s', a', o')``, the next actions chosen
+``minimax_q_lambda``          Minimax-Q's TD error spread back along eligibility traces
+``minimax_qs``                the experience also updates similar states (spreading)
+============================  ==========================================================
+
+Every variant takes a ``heuristic`` the same way, which gives HA-Minimax-SARSA,
+HA-Minimax-Q(lambda) and HA-Minimax-QS. The heuristic never enters the update: Q's
+evolution given the transitions is the same for any H (Theorem 1).
+
+A learner plays either side: as the second player (``player=1``) it sees the game with
+roles swapped and rewards negated (:meth:`haml.game.TabularGame.swapped`); its arrays are
+indexed by its own action first.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import attrs
+import numpy as np
+
+from haml import _kernels as k
+from haml.exploration import EpsilonGreedy, Exploration
+from haml.game import BOTH, FIRST, SECOND, TabularGame, _check_sessions
+from haml.heuristic import Heuristic, Transition
+from haml.schedules import ExponentialDecay, Schedule, as_schedule, batch_values
+from haml.solvers import MaxMin, StageSolver
+
+__all__ = [
+    "MinimaxLearner",
+    "Spreading",
+    "hammq",
+    "minimax_q",
+    "minimax_q_lambda",
+    "minimax_qs",
+    "minimax_sarsa",
+]
+
+#: The paper's learning rate (section 5): 1.0, decaying by 0.9999954 per executed action.
+PAPER_LEARNING_RATE = ExponentialDecay(1.0, 0.9999954)
+
+_ROLE_KEYS = {"own": FIRST, "opponent": SECOND, "both": BOTH}
+_TARGETS = ("minimax_q", "sarsa")
+_CLOCKS = ("steps", "visits")
+
+
+def default_simultaneous_solver() -> StageSolver:
+    """The fast exact solver of eq. 2 used in simultaneous states by default."""
+    from haml import solvers
+
+    for name in ("Simplex", "LinearProgram"):
+        if hasattr(solvers, name):
+            return getattr(solvers, name)()
+    raise ImportError("no exact LP solver in haml.solvers")  # pragma: no cover
+
+
+@attrs.frozen
+class Spreading:
+    """A spreading function for Minimax-QS [Ribeiro et al. 2002]: similar states.
+
+    ``indices (S, K)`` lists, for each state, up to ``K`` other states that one
+    experience there also updates, with rates scaled by ``weights (S, K)`` in [0, 1]
+    (0 marks padding). Build one from a similarity function with :meth:`from_function`.
+    """
+
+    indices: np.ndarray = attrs.field(converter=lambda x: np.asarray(x, np.int64), eq=False)
+    weights: np.ndarray = attrs.field(converter=lambda x: np.asarray(x, np.float64),
+                                      eq=False)
+
+    def __attrs_post_init__(self):
+        if self.indices.ndim != 2 or self.indices.shape != self.weights.shape:
+            raise ValueError(f"indices and weights must be (S, K) of one shape, got "
+                             f"{self.indices.shape} and {self.weights.shape}")
+        if not np.all(np.isfinite(self.weights)) or np.any(self.weights < 0) or np.any(
+                self.weights > 1):
+            raise ValueError("weights must lie in [0, 1]")
+        if self.indices.size and (self.indices.min() < 0
+                                  or self.indices.max() >= self.indices.shape[0]):
+            raise ValueError(f"indices must lie in [0, {self.indices.shape[0]})")
+
+    @classmethod
+    def from_function(cls, game: TabularGame, similarity, max_neighbours: int | None = None
+                      ) -> Spreading:
+        """From ``similarity(state, other_state) -> weight in [0, 1]`` on rules-level states.
+
+        The state itself is never its own neighbour (the direct update handles it).
+        """
+        states = game.states
+        if not states:
+            raise ValueError("the game has no rules-level states; build indices directly")
+        rows = []
+        for i, s in enumerate(states):
+            row = [(j, float(similarity(s, t))) for j, t in enumerate(states) if j != i]
+            rows.append([(j, w) for j, w in row if w > 0])
+        K = max([len(r) for r in rows] + [1])
+        if max_neighbours is not None:
+            K = min(K, max_neighbours)
+        idx = np.zeros((len(states), K), np.int64)
+        wts = np.zeros((len(states), K))
+        for i, row in enumerate(rows):
+            row = sorted(row, key=lambda x: -x[1])[:K]
+            for kk, (j, w) in enumerate(row):
+                idx[i, kk], wts[i, kk] = j, w
+        return cls(idx, wts)
+
+
+def _check_discount(instance, attribute, value):
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+        raise TypeError(f"discount must be a real number, got {value!r}")
+    if not 0.0 <= value < 1.0:
+        raise ValueError(f"discount must lie in [0, 1), got {value!r}")
+
+
+def _check_player(instance, attribute, value):
+    if value not in (0, 1) or isinstance(value, bool):
+        raise ValueError(f"player must be 0 (first) or 1 (second), got {value!r}")
+
+
+def _check_rate(instance, attribute, value):
+    for t in (0, 1, 10**6):
+        x = float(np.asarray(value(t)))
+        if not (math.isfinite(x) and x > 0):
+            raise ValueError(f"learning_rate must be > 0 at every step, got {x!r} at step {t}")
+
+
+def _check_trace(instance, attribute, value):
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+        raise TypeError(f"trace_decay must be a real number, got {value!r}")
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"trace_decay (lambda) must lie in [0, 1], got {value!r}")
+
+
+def _check_q_init(instance, attribute, value):
+    try:
+        low, high = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise TypeError(f"q_init must be a pair (low, high), got {value!r}") from None
+    if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+        raise ValueError(f"q_init must be finite with low <= high, got {value!r}")
+
+
+def _check_choice(options):
+    def check(instance, attribute, value):
+        if value not in options:
+            raise ValueError(f"{attribute.name} must be one of {options}, got {value!r}")
+    return check
+
+
+def _check_protocol(protocol, optional=False):
+    def check(instance, attribute, value):
+        if value is None and optional:
+            return
+        if not isinstance(value, protocol):
+            raise TypeError(f"{attribute.name} must implement {protocol.__name__}, got {value!r}")
+    return check
+
+
+@attrs.define(eq=False)
+class MinimaxLearner:
+    """The learner skeleton of Tables 1 and 2 on a batch of sessions.
+
+    Parameters
+    ----------
+    game : TabularGame
+        The compiled game (from the first player's side; ``player`` picks the side).
+    player : {0, 1}
+        Which player learns: 0 the first (reward as given), 1 the second (negated).
+    heuristic : Heuristic or None
+        ``H_t`` of eq. 5; None gives the plain algorithm (Minimax-Q, Table 1).
+    xi : float or Schedule
+        Weight of the heuristic in eq. 5 ("usually 1").
+    learning_rate : float or Schedule
+        ``alpha`` as a function of the clock (default: the paper's 1.0 * 0.9999954**t).
+    learning_rate_clock : {"steps", "visits"}
+        The count ``t`` fed to ``learning_rate``: the session's number of executed steps
+        (the paper), or the number of earlier updates of the updated pair (Robbins-Monro
+        schedules such as :class:`haml.schedules.Harmonic`).
+    discount : float
+        ``gamma`` in [0, 1).
+    exploration : Exploration
+        The action choice rule; default epsilon-greedy with epsilon = 0.2 (eq. 4).
+    target : {"minimax_q", "sarsa"}
+        ``r + gamma V(s')`` (Minimax-Q) or ``r + gamma Q(s', a', o')`` (Minimax-SARSA).
+    trace_decay : float
+        ``lambda`` of Minimax-Q(lambda); 0 disables traces.
+    spreading : Spreading or None
+        Similar states for Minimax-QS; None disables spreading.
+    solvers : StageSolver or mapping or None
+        One solver for every state, or a mapping with keys among ``"own"``,
+        ``"opponent"``, ``"both"`` (who moves in the state, from this learner's side).
+        Defaults: :class:`~haml.solvers.MaxMin` (eq. 3) where one player moves, the fast
+        exact LP (eq. 2) where both do.
+    q_init : (float, float)
+        Q starts uniform in ``[low, high)`` (the paper: ``0 <= Q <= 1``).
+    name : str
+        A label for results and plots.
+
+    Arrays after :meth:`reset` (own action first): ``q (B, S, A, O)``, ``v (B, S)``,
+    ``pi (B, S, A)`` (maximin strategy of Q), ``steps (B,)``.
+    """
+
+    game: TabularGame = attrs.field(validator=attrs.validators.instance_of(TabularGame))
+    player: int = attrs.field(default=0, validator=_check_player)
+    heuristic: Heuristic | None = attrs.field(default=None,
+                                              validator=_check_protocol(Heuristic, True))
+    xi: Schedule = attrs.field(default=1.0, converter=lambda x: as_schedule(x, "xi"))
+    learning_rate: Schedule = attrs.field(
+        default=PAPER_LEARNING_RATE, converter=lambda x: as_schedule(x, "learning_rate"),
+        validator=_check_rate)
+    learning_rate_clock: str = attrs.field(default="steps", validator=_check_choice(_CLOCKS))
+    discount: float = attrs.field(default=0.9, validator=_check_discount)
+    exploration: Exploration = attrs.field(factory=EpsilonGreedy,
+                                           validator=_check_protocol(Exploration))
+    target: str = attrs.field(default="minimax_q", validator=_check_choice(_TARGETS))
+    trace_decay: float = attrs.field(default=0.0, validator=_check_trace)
+    spreading: Spreading | None = attrs.field(default=None)
+    solvers: StageSolver | Mapping | None = attrs.field(default=None)
+    q_init: tuple = attrs.field(default=(0.0, 1.0), validator=_check_q_init)
+    name: str = attrs.field(default="")
+
+    # per-session state, made by reset()
+    q: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
+    v: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
+    pi: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
+    steps: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
+    visits: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
+    _view: TabularGame = attrs.field(init=False, repr=False)
+    _role: np.ndarray = attrs.field(init=False, repr=False)
+    _solver_of_state: np.ndarray = attrs.field(init=False, repr=False)
+    _solver_list: tuple = attrs.field(init=False, repr=False)
+    _traces: tuple | None = attrs.field(init=False, default=None, repr=False)
+    _pending: tuple | None = attrs.field(init=False, default=None, repr=False)
+
+    def __attrs_post_init__(self):
+        self._view = self.game.as_seen_by(self.player)
+        self._role = np.ascontiguousarray(self._view.mover, dtype=np.int64)
+        self._solver_list, self._solver_of_state = self._assign_solvers()
+        if self.spreading is not None:
+            if not isinstance(self.spreading, Spreading):
+                raise TypeError(f"spreading must be a Spreading, got {self.spreading!r}")
+            if self.spreading.indices.shape[0] != self.game.n_states:
+                raise ValueError(f"spreading must cover the game's {self.game.n_states} "
+                                 f"states, got {self.spreading.indices.shape[0]}")
+        if not self.name:
+            self.name = self._default_name()
+
+    def _default_name(self) -> str:
+        base = {"minimax_q": "Minimax-Q", "sarsa": "Minimax-SARSA"}[self.target]
+        if self.trace_decay > 0:
+            base += "(lambda)"
+        if self.spreading is not None:
+            base += "S" if self.target == "minimax_q" and self.trace_decay == 0 else " S"
+        if self.heuristic is None:
+            return base
+        return "HAMMQ" if base == "Minimax-Q" else "HA-" + base
+
+    def _assign_solvers(self):
+        chosen = self.solvers
+        if chosen is None:
+            chosen = {}
+        elif isinstance(chosen, Mapping):
+            for key, solver in chosen.items():
+                if key not in _ROLE_KEYS:
+                    raise ValueError(f"solvers keys must be among {tuple(_ROLE_KEYS)}, "
+                                     f"got {key!r}")
+                if not isinstance(solver, StageSolver):
+                    raise TypeError(f"solvers[{key!r}] must implement StageSolver, "
+                                    f"got {solver!r}")
+        elif isinstance(chosen, StageSolver):
+            chosen = dict.fromkeys(_ROLE_KEYS, chosen)
+        else:
+            raise TypeError(f"solvers must be a StageSolver or a mapping, got {chosen!r}")
+        by_role = {}
+        for key, role in _ROLE_KEYS.items():
+            if not np.any(self._role == role):
+                continue
+            if key in chosen:
+                by_role[role] = chosen[key]
+            elif role == BOTH:
+                by_role[role] = default_simultaneous_solver()
+            else:
+                by_role[role] = MaxMin()
+        distinct: list = []
+        for solver in by_role.values():  # equal solvers serve all their states in one call
+            if not any(solver is d or solver == d for d in distinct):
+                distinct.append(solver)
+        index = np.zeros(self.game.n_states, np.int64)
+        for role, solver in by_role.items():
+            index[self._role == role] = next(i for i, d in enumerate(distinct)
+                                             if solver is d or solver == d)
+        return tuple(distinct), index
+
+    # -- lifecycle -----------------------------------------------------------------
+    @property
+    def n_sessions(self) -> int:
+        """``B``, the number of sessions since the last :meth:`reset`."""
+        self._check_reset()
+        return self.q.shape[0]
+
+    def reset(self, n_sessions: int, rng) -> None:
+        """Start ``n_sessions`` sessions: Q uniform in ``q_init`` from ``rng``, V = val(Q)."""
+        n = _check_sessions(n_sessions)
+        S = self.game.n_states
+        A, O = self._view.n_actions
+        low, high = (float(x) for x in self.q_init)
+        self.q = np.ascontiguousarray(low + (high - low) * rng.random((n, S * A * O))
+                                      ).reshape(n, S, A, O)
+        self.v = np.zeros((n, S))
+        self.pi = np.zeros((n, S, A))
+        self.steps = np.zeros(n, np.int64)
+        self.visits = (np.zeros((n, S, A, O), np.int64)
+                       if self.learning_rate_clock == "visits" else None)
+        sess = np.repeat(np.arange(n), S)
+        self._refresh_flat(sess, np.tile(np.arange(S), n))
+        if self.trace_decay > 0:
+            L = self._trace_capacity()
+            self._traces = (np.zeros((n, L), np.int64), np.zeros((n, L), np.int64),
+                            np.zeros((n, L), np.int64), np.zeros((n, L)),
+                            np.zeros(n, np.int64))
+        self._pending = None
+        if self.target == "sarsa":
+            self._pending = (np.zeros(n, np.int64), np.zeros(n, np.int64),
+                             np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64),
+                             np.zeros(n, np.bool_))
+        if self.heuristic is not None and hasattr(self.heuristic, "reset"):
+            self.heuristic.reset(n, rng)
+
+    def _trace_capacity(self) -> int:
+        decay = self.discount * self.trace_decay
+        cap = self.game.horizon or 1000
+        if decay < 1.0:
+            # traces below 1e-12 change nothing a float64 Q can hold at this scale
+            cap = min(cap, int(math.ceil(math.log(1e-12) / math.log(decay))) + 1 if decay > 0
+                      else 1)
+        return max(1, cap)
+
+    def _check_reset(self):
+        if self.q is None:
+            raise RuntimeError(f"{self.name}: call reset(n_sessions, rng) before using it")
+
+    # -- acting --------------------------------------------------------------------
+    def scores(self, states) -> np.ndarray:
+        """``Q(s, ., .) + xi H_t(s, ., .)`` for the sessions' states ``(B,)``: ``(B, A, O)``."""
+        self._check_reset()
+        return self._scores(np.asarray(states, np.int64))[0]
+
+    def _scores(self, states):
+        m = k.gather(self.q, states)
+        if self.heuristic is None:
+            return m, False
+        xi = batch_values(self.xi, self.steps, len(states))
+        if not xi.any():
+            return m, False
+        h = np.ascontiguousarray(self.heuristic.values(states, m), dtype=np.float64)
+        return k.add_scaled(m, h, xi), True
+
+    def act(self, states, rng) -> np.ndarray:
+        """Eq. 5: the actions ``(B,)`` of the sessions in ``states (B,)``."""
+        self._check_reset()
+        states = np.asarray(states, np.int64)
+        if self.heuristic is None and not getattr(self.exploration, "uses_scores", True):
+            # the maximin strategy of Q is kept up to date by every update
+            return self.exploration.choose(None, k.gather_rows(self.pi, states), self.steps,
+                                           rng)
+        scores, heuristic_used = self._scores(states)
+        if heuristic_used:
+            _, strategy = self._solve(states, scores)
+        else:
+            strategy = k.gather_rows(self.pi, states)
+        return self.exploration.choose(scores, strategy, self.steps, rng)
+
+    def _solve(self, states, matrices):
+        if len(self._solver_list) == 1:
+            return self._solver_list[0].solve(matrices)
+        value = np.empty(len(states))
+        strategy = np.empty((len(states), matrices.shape[1]))
+        which = self._solver_of_state[states]
+        for i, solver in enumerate(self._solver_list):
+            sel = np.flatnonzero(which == i)
+            if sel.size:
+                value[sel], strategy[sel] = solver.solve(matrices[sel])
+        return value, strategy
+
+    # -- learning ------------------------------------------------------------------
+    def observe(self, transition: Transition) -> None:
+        """Learn from one step of every active session (Table 1; Table 2 with H)."""
+        self._check_reset()
+        if self.heuristic is not None and hasattr(self.heuristic, "observe"):
+            self.heuristic.observe(transition)  # Table 2: update H_t, then Q
+        if self.target == "sarsa":
+            self._observe_sarsa(transition)
+        else:
+            tr = transition
+            target = k.minimax_target(self.v, tr.rewards, tr.next_states, tr.terminal,
+                                      self.discount)
+            self._apply(tr.states, tr.actions, tr.other_actions, target, tr.active,
+                        tr.terminal | tr.truncated)
+        self.steps += transition.active
+
+    def _rates(self, s, a, o, mask):
+        if self.visits is not None:
+            count = k.visit_counts(self.visits, self._role, s, a, o, mask)
+        else:
+            count = self.steps
+        return batch_values(self.learning_rate, count, len(s))
+
+    def _apply(self, s, a, o, target, mask, ended):
+        """Move Q toward ``target`` at the visited pairs (and traced/spread ones)."""
+        alpha = self._rates(s, a, o, mask)
+        touched = []
+        if self._traces is not None:
+            t_s, t_a, t_o, t_w, t_n = self._traces
+            touched.append(k.trace_update(self.q, self._role, t_s, t_a, t_o, t_w, t_n, s, a, o,
+                                          target, alpha, self.discount * self.trace_decay,
+                                          mask, ended))
+        if self.spreading is not None:
+            touched.append(k.spread_update(self.q, self._role, self.spreading.indices,
+                                           self.spreading.weights, s, a, o, target, alpha,
+                                           mask))
+        k.update(self.q, self._role, s, a, o, target, alpha, mask)
+        self._refresh(s)
+        for t in touched:
+            sess, col = np.nonzero(t >= 0)
+            if sess.size:
+                self._refresh_flat(sess, t[sess, col])
+
+    def _observe_sarsa(self, tr: Transition) -> None:
+        p_s, p_a, p_o, p_r, p_s2, p_valid = self._pending
+        # 1. the previous step's update, now that the next actions are known
+        due = p_valid & tr.active
+        if due.any():
+            target = k.sarsa_target(self.q, p_r, p_s2, tr.actions, tr.other_actions,
+                                    np.zeros_like(due), self.discount)
+            self._apply(p_s, p_a, p_o, target, due, np.zeros_like(due))
+        # 2. this step: at the end of a game update now, else wait for the next actions
+        ended = tr.terminal | tr.truncated
+        now = tr.active & ended
+        if now.any():
+            target = k.minimax_target(self.v, tr.rewards, tr.next_states, tr.terminal,
+                                      self.discount)
+            self._apply(tr.states, tr.actions, tr.other_actions, target, now, now)
+        wait = tr.active & ~ended
+        p_s[wait], p_a[wait], p_o[wait] = tr.states[wait], tr.actions[wait], \
+            tr.other_actions[wait]
+        p_r[wait], p_s2[wait] = tr.rewards[wait], tr.next_states[wait]
+        p_valid[:] = np.where(tr.active, wait, p_valid)
+
+    def _refresh(self, states) -> None:
+        """Recompute ``V`` and ``pi`` of each session's state ``states[b]`` from Q."""
+        value, strategy = self._solve(states, k.gather(self.q, states))
+        k.scatter(self.v, self.pi, states, value, strategy)
+
+    def _refresh_flat(self, sessions, states) -> None:
+        sessions = np.ascontiguousarray(sessions, np.int64)
+        states = np.ascontiguousarray(states, np.int64)
+        value, strategy = self._solve(states, k.gather_flat(self.q, sessions, states))
+        k.scatter_flat(self.v, self.pi, sessions, states, value, strategy)
+
+    # -- read-outs -----------------------------------------------------------------
+    def policy(self) -> np.ndarray:
+        """The greedy (maximin) policy of Q, ``(B, S, A)``, own actions."""
+        self._check_reset()
+        return self.pi.copy()
+
+    def values(self) -> np.ndarray:
+        """``V(s) = val Q(s, ., .)`` of every session, ``(B, S)``, from this player's side."""
+        self._check_reset()
+        return self.v.copy()
+
+
+def minimax_q(game: TabularGame, **options) -> MinimaxLearner:
+    """Minimax-Q [Littman 1994] (Table 1): target ``r + gamma V(s')``, no heuristic."""
+    return MinimaxLearner(game, **options)
+
+
+def hammq(game: TabularGame, heuristic: Heuristic, xi=1.0, **options) -> MinimaxLearner:
+    """HAMMQ (Table 2): Minimax-Q whose action choice is eq. 5 with ``heuristic``."""
+    if heuristic is None:
+        raise TypeError("hammq needs a heuristic; use minimax_q for none")
+    return MinimaxLearner(game, heuristic=heuristic, xi=xi, **options)
+
+
+def minimax_sarsa(game: TabularGame, heuristic: Heuristic | None = None, **options
+                  ) -> MinimaxLearner:
+    """Minimax-SARSA [Banerjee et al. 2001]: target ``r + gamma Q(s', a', o')`` where
+    ``a'`` and ``o'`` are the next actions actually chosen (HA-Minimax-SARSA with a heuristic).
+    """
+    return MinimaxLearner(game, heuristic=heuristic, target="sarsa", **options)
+
+
+def minimax_q_lambda(game: TabularGame, trace_decay: float = 0.5,
+                     heuristic: Heuristic | None = None, **options) -> MinimaxLearner:
+    """Minimax-Q(lambda) [Banerjee et al. 2001]: Minimax-Q with eligibility traces
+    (accumulating, cleared at the end of each game); HA-Minimax-Q(lambda) with a heuristic.
+    ``target="sarsa"`` in ``options`` gives Minimax-SARSA(lambda)."""
+    if not trace_decay > 0:
+        raise ValueError(f"trace_decay must be > 0 for Minimax-Q(lambda), got {trace_decay!r}")
+    return MinimaxLearner(game, heuristic=heuristic, trace_decay=trace_decay, **options)
+
+
+def minimax_qs(game: TabularGame, spreading: Spreading, heuristic: Heuristic | None = None,
+               **options) -> MinimaxLearner:
+    """Minimax-QS [Ribeiro et al. 2002]: Minimax-Q with spatial spreading of each
+    experience to similar states; HA-Minimax-QS with a heuristic."""
+    if spreading is None:
+        raise TypeError("minimax_qs needs a Spreading")
+    return MinimaxLearner(game, heuristic=heuristic, spreading=spreading, **options)

@@ -1,0 +1,150 @@
+"""Schedules: learning rate, exploration rate and heuristic weight as pure functions of a count.
+
+A schedule maps a step count (an ``int`` or an integer ``ndarray``, element-wise) to a
+float. The learner passes either its number of executed steps or, for rates that must
+meet the Robbins-Monro conditions, the number of visits of the updated pair.
+
+- :class:`Constant`: ``value``.
+- :class:`ExponentialDecay`: ``initial * decay**t`` (the paper, section 5: alpha 1.0,
+  decay 0.9999954 per executed action).
+- :class:`Harmonic`: ``initial / (1 + t)**power``; with ``0.5 < power <= 1`` and ``t`` the
+  visit count of the pair, sum alpha = inf and sum alpha**2 < inf (Robbins-Monro).
+- :class:`Until`: ``value`` for the first ``steps`` steps, then ``after`` (section 4: the
+  heuristic "during a period of time shorter than the total learning time").
+- :class:`Alternating`: ``first`` on even steps and ``second`` on odd ones (section 4:
+  "intercalating steps" of heuristic use and exploration).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol, runtime_checkable
+
+import attrs
+import numpy as np
+
+__all__ = [
+    "Alternating",
+    "Constant",
+    "ExponentialDecay",
+    "Harmonic",
+    "Schedule",
+    "Until",
+    "as_schedule",
+    "batch_values",
+]
+
+
+@runtime_checkable
+class Schedule(Protocol):
+    """``schedule(t)``: a float for a count ``t`` (element-wise on integer arrays)."""
+
+    def __call__(self, t): ...
+
+
+def _finite(instance, attribute, value):
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise TypeError(f"{attribute.name} must be a real number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{attribute.name} must be finite, got {value!r}")
+
+
+def _positive(instance, attribute, value):
+    _finite(instance, attribute, value)
+    if value <= 0:
+        raise ValueError(f"{attribute.name} must be > 0, got {value!r}")
+
+
+def _in_unit_left_open(instance, attribute, value):
+    _finite(instance, attribute, value)
+    if not 0 < value <= 1:
+        raise ValueError(f"{attribute.name} must lie in (0, 1], got {value!r}")
+
+
+@attrs.frozen
+class Constant:
+    """The same ``value`` at every step."""
+
+    value: float = attrs.field(validator=_finite, converter=float)
+
+    def __call__(self, t):
+        """``value``, shaped like ``t``."""
+        return self.value if np.isscalar(t) else np.full(np.shape(t), self.value)
+
+
+@attrs.frozen
+class ExponentialDecay:
+    """``initial * decay**t``: the paper's learning rate (1.0, decaying by 0.9999954)."""
+
+    initial: float = attrs.field(validator=_positive)
+    decay: float = attrs.field(validator=_in_unit_left_open)
+
+    def __call__(self, t):
+        """``initial * decay**t`` for a count or an array of counts ``t``."""
+        return self.initial * np.power(self.decay, t)
+
+
+@attrs.frozen
+class Harmonic:
+    """``initial / (1 + t)**power``; Robbins-Monro on visit counts when ``0.5 < power <= 1``."""
+
+    initial: float = attrs.field(default=1.0, validator=_positive)
+    power: float = attrs.field(default=1.0, validator=_positive)
+
+    def __call__(self, t):
+        """``initial / (1 + t)**power``."""
+        return self.initial / np.power(1.0 + np.asarray(t, dtype=np.float64), self.power)
+
+
+@attrs.frozen
+class Until:
+    """``value`` while ``t < steps``, then ``after`` (a heuristic used for part of the run)."""
+
+    value: float = attrs.field(validator=_finite)
+    steps: int = attrs.field()
+    after: float = attrs.field(default=0.0, validator=_finite)
+
+    @steps.validator
+    def _check_steps(self, attribute, value):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+            raise ValueError(f"steps must be a non-negative int, got {value!r}")
+
+    def __call__(self, t):
+        """``value`` before ``steps``, ``after`` from then on."""
+        return np.where(np.asarray(t) < self.steps, self.value, self.after)[()]
+
+
+@attrs.frozen
+class Alternating:
+    """``first`` on even steps, ``second`` on odd steps (intercalated heuristic/exploration)."""
+
+    first: float = attrs.field(validator=_finite)
+    second: float = attrs.field(validator=_finite)
+
+    def __call__(self, t):
+        """``first`` when ``t`` is even, ``second`` when odd."""
+        return np.where(np.asarray(t) % 2 == 0, self.first, self.second)[()]
+
+
+def batch_values(schedule: Schedule, t, n: int) -> np.ndarray:
+    """``schedule(t)`` as a contiguous float64 array ``(n,)`` (one value per session)."""
+    if type(schedule) is Constant:
+        return np.full(n, schedule.value)
+    x = np.asarray(schedule(t), dtype=np.float64)
+    if x.shape != (n,):
+        x = np.broadcast_to(x, (n,))
+    return np.ascontiguousarray(x)
+
+
+def as_schedule(value, name: str) -> Schedule:
+    """A number becomes :class:`Constant`; a callable is kept; anything else is a TypeError."""
+    if isinstance(value, bool):
+        raise TypeError(f"{name} must be a number or a schedule, got {value!r}")
+    if isinstance(value, int | float | np.floating | np.integer):
+        if not math.isfinite(value):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+        return Constant(float(value))
+    if callable(value):
+        return value
+    raise TypeError(f"{name} must be a number or a schedule (a callable of the step), "
+                    f"got {value!r}")

@@ -1,0 +1,247 @@
+"""Random two-player zero-sum Markov games, for tests and benchmarks.
+
+:func:`random_rules` draws the rules of a game (a :class:`haml.game.Rules`) from an
+explicit :class:`numpy.random.Generator`; :func:`random_game` compiles them into a
+:class:`haml.game.TabularGame`. The same Generator state gives the same game.
+
+Construction, with ``S`` states labelled ``0 .. S-1`` and state 0 the initial state:
+
+- the mover of each state is drawn by ``movers``: ``"alternating"`` (:data:`FIRST` or
+  :data:`SECOND`, 1/2 each), ``"simultaneous"`` (:data:`BOTH` everywhere) or ``"mixed"``
+  (one of the three, 1/3 each);
+- every *effective* action cell of a state has ``n_outcomes`` outcomes: the mover's
+  action in a single-mover state (the other player's action is ignored, as
+  :func:`haml.game.compile_game` requires), the pair ``(a, o)`` in a simultaneous one;
+- an outcome has a probability (Dirichlet, bounded away from 0), a successor state drawn
+  uniformly, a reward drawn uniformly from ``reward_range`` and is terminal with
+  probability ``terminal_probability``;
+- so that every state is reachable from state 0, one outcome of one random cell of state
+  ``s`` leads to ``s + 1`` and is never terminal (a chain ``0 -> 1 -> ... -> S-1``).
+
+Examples
+--------
+>>> import numpy as np
+>>> game = random_game(np.random.default_rng(0), n_states=5, n_actions=(2, 3))
+>>> game.n_states, game.n_actions
+(5, (2, 3))
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import attrs
+import numpy as np
+
+from haml.game import BOTH, FIRST, SECOND, TabularGame, compile_game
+
+__all__ = ["MOVER_KINDS", "RandomGameRules", "random_game", "random_rules"]
+
+#: The accepted values of ``movers``.
+MOVER_KINDS = ("alternating", "simultaneous", "mixed")
+
+#: Dirichlet draws are mixed with this much of the uniform distribution, so that no
+#: outcome has a vanishing probability (an outcome of probability 0 would be dropped by
+#: compile_game, and with it possibly the edge that makes a state reachable).
+_PROBABILITY_FLOOR = 0.05
+
+
+def _read_only(dtype):
+    """A converter to a read-only copy of dtype ``dtype``."""
+    def convert(x):
+        x = np.array(x, dtype=dtype)
+        x.setflags(write=False)
+        return x
+    return convert
+
+
+@attrs.frozen
+class RandomGameRules:
+    """The rules of a random zero-sum Markov game, as drawn by :func:`random_rules`.
+
+    States are the ints ``0 .. S-1``; state 0 is the only initial state. The tables are
+    indexed ``[s, a, o, k]`` like a compiled game, and in a single-mover state they do not
+    depend on the non-mover's action.
+
+    Attributes
+    ----------
+    n_actions : tuple[int, int]
+        ``(A, O)``.
+    movers : ndarray (S,) int8
+        :data:`FIRST`, :data:`SECOND` or :data:`BOTH` per state.
+    successors, probabilities, rewards, terminals : ndarray (S, A, O, K)
+        Successor state, probability, reward to the first player and terminal flag of
+        outcome ``k`` of actions ``(a, o)`` in state ``s``.
+    horizon : int or None
+        Carried to the compiled game (truncation is up to whoever plays it).
+    name : str
+        Name of the compiled game.
+    """
+
+    n_actions: tuple[int, int] = attrs.field(converter=tuple)
+    movers: np.ndarray = attrs.field(converter=_read_only(np.int8), eq=False, repr=False)
+    successors: np.ndarray = attrs.field(converter=_read_only(np.int64), eq=False, repr=False)
+    probabilities: np.ndarray = attrs.field(converter=_read_only(np.float64), eq=False, repr=False)
+    rewards: np.ndarray = attrs.field(converter=_read_only(np.float64), eq=False, repr=False)
+    terminals: np.ndarray = attrs.field(converter=_read_only(np.bool_), eq=False, repr=False)
+    horizon: int | None = None
+    name: str = "random game"
+
+    @property
+    def n_states(self) -> int:
+        """``S``."""
+        return len(self.movers)
+
+    def initial_states(self) -> list[tuple[float, int]]:
+        """State 0 with probability 1."""
+        return [(1.0, 0)]
+
+    def mover(self, state: int) -> int:
+        """Who moves in ``state``: :data:`FIRST`, :data:`SECOND` or :data:`BOTH`."""
+        return int(self.movers[state])
+
+    def transitions(self, state: int, a: int, o: int) -> list[tuple[float, int, float, bool]]:
+        """Outcomes ``(probability, next_state, reward, terminal)`` of ``(a, o)`` in ``state``."""
+        return [(float(p), int(s2), float(r), bool(t)) for p, s2, r, t in zip(
+            self.probabilities[state, a, o], self.successors[state, a, o],
+            self.rewards[state, a, o], self.terminals[state, a, o], strict=True)]
+
+    def render(self, state: int) -> str:
+        """``"state s (mover ...)"``."""
+        who = {FIRST: "first", SECOND: "second", BOTH: "both"}[self.mover(state)]
+        return f"state {state} (mover {who})"
+
+
+def _check_int(name, value, minimum):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an int, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be at least {minimum}, got {value!r}")
+    return int(value)
+
+
+def _check_real(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return float(value)
+
+
+def random_rules(rng: np.random.Generator, *, n_states: int = 10,
+                 n_actions: tuple[int, int] = (3, 3), n_outcomes: int = 1,
+                 movers: str = "alternating", reward_range: tuple[float, float] = (-1.0, 1.0),
+                 terminal_probability: float = 0.1, horizon: int | None = None
+                 ) -> RandomGameRules:
+    """Draw the rules of a random zero-sum Markov game (see the module docstring).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The only source of randomness; the same state gives the same game.
+    n_states : int
+        ``S >= 1``; all of them are reachable from the initial state 0.
+    n_actions : tuple[int, int]
+        ``(A, O)``, each at least 1.
+    n_outcomes : int
+        Outcomes per effective action cell: 1 for deterministic transitions, more for
+        stochastic ones. Outcomes may share a successor state (their rewards differ).
+    movers : {"alternating", "simultaneous", "mixed"}
+        Who moves in each state: one player (drawn per state), both, or a mixture.
+    reward_range : tuple[float, float]
+        ``(low, high)``, ``low <= high``: rewards to the first player are uniform on it.
+    terminal_probability : float
+        In ``[0, 1]``: the probability that an outcome ends the game. The outcomes of the
+        reachability chain are never terminal.
+    horizon : int or None
+        Positive horizon carried by the rules, or None.
+
+    Returns
+    -------
+    RandomGameRules
+
+    Raises
+    ------
+    TypeError
+        If ``rng`` is not a Generator, or a count, bound or probability has the wrong type.
+    ValueError
+        If a count is below 1, ``movers`` is unknown, ``reward_range`` is not finite with
+        ``low <= high``, or ``terminal_probability`` is outside ``[0, 1]``.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {rng!r}")
+    S = _check_int("n_states", n_states, 1)
+    try:
+        pair = tuple(n_actions)
+    except TypeError:
+        raise TypeError(f"n_actions must be a pair of ints (A, O), got {n_actions!r}") from None
+    if len(pair) != 2:
+        raise ValueError(f"n_actions must be a pair of ints (A, O), got {n_actions!r}")
+    A, O = (_check_int("n_actions", n, 1) for n in pair)
+    K = _check_int("n_outcomes", n_outcomes, 1)
+    if not isinstance(movers, str) or movers not in MOVER_KINDS:
+        raise ValueError(f"movers must be one of {MOVER_KINDS}, got {movers!r}")
+    try:
+        bounds = tuple(reward_range)
+    except TypeError:
+        raise TypeError(f"reward_range must be a pair (low, high), got {reward_range!r}") from None
+    if len(bounds) != 2:
+        raise ValueError(f"reward_range must be a pair (low, high), got {reward_range!r}")
+    low, high = (_check_real("reward_range", x) for x in bounds)
+    if low > high:
+        raise ValueError(f"reward_range must have low <= high, got {reward_range!r}")
+    p_terminal = _check_real("terminal_probability", terminal_probability)
+    if not 0.0 <= p_terminal <= 1.0:
+        raise ValueError(f"terminal_probability must lie in [0, 1], got {terminal_probability!r}")
+    if horizon is not None:
+        horizon = _check_int("horizon", horizon, 1)
+
+    if movers == "alternating":
+        mover = rng.choice(np.array([FIRST, SECOND], np.int8), size=S)
+    elif movers == "simultaneous":
+        mover = np.full(S, BOTH, np.int8)
+    else:
+        mover = rng.choice(np.array([FIRST, SECOND, BOTH], np.int8), size=S)
+
+    # Draw every (s, a, o) cell, then make single-mover states copy the cell of the
+    # non-mover's action 0, so that the non-mover's action changes nothing.
+    shape = (S, A, O, K)
+    weights = rng.dirichlet(np.ones(K), size=(S, A, O))
+    probabilities = (1 - _PROBABILITY_FLOOR) * weights + _PROBABILITY_FLOOR / K
+    probabilities /= probabilities.sum(axis=-1, keepdims=True)
+    successors = rng.integers(0, S, size=shape)
+    rewards = rng.uniform(low, high, size=shape)
+    terminals = rng.random(shape) < p_terminal
+
+    # reachability: one outcome of one effective cell of s leads to s + 1, not terminal
+    for s in range(S - 1):
+        a, o = int(rng.integers(A)), int(rng.integers(O))
+        if mover[s] == FIRST:
+            o = 0
+        elif mover[s] == SECOND:
+            a = 0
+        k = int(rng.integers(K))
+        successors[s, a, o, k] = s + 1
+        terminals[s, a, o, k] = False
+
+    for table in (probabilities, successors, rewards, terminals):
+        first = mover == FIRST
+        table[first] = table[first][:, :, :1]
+        second = mover == SECOND
+        table[second] = table[second][:, :1, :]
+
+    name = f"random {movers} game ({S} states, {A}x{O} actions, {K} outcomes)"
+    return RandomGameRules(n_actions=(A, O), movers=mover, successors=successors,
+                           probabilities=probabilities, rewards=rewards, terminals=terminals,
+                           horizon=horizon, name=name)
+
+
+def random_game(rng: np.random.Generator, **options) -> TabularGame:
+    """Compile :func:`random_rules` ``(rng, **options)`` into a :class:`TabularGame`.
+
+    The compiled game has ``n_states`` states, numbered breadth-first from state 0 by
+    :func:`haml.game.compile_game` (not necessarily in the rules' order).
+    """
+    rules = random_rules(rng, **options)
+    return compile_game(rules, name=rules.name)

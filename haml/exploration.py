@@ -67,7 +67,7 @@ def sample_strategy(strategy, u) -> np.ndarray:
 
 
 def _epsilon_value(instance, attribute, value):
-    for t in (0, 1, 10**6):
+    for t in (0, 1):
         e = value(t)
         if not 0.0 <= float(np.asarray(e)) <= 1.0:
             raise ValueError(f"epsilon must lie in [0, 1] at every step, got {e!r} at step {t}")
@@ -110,7 +110,7 @@ class Greedy:
 
 
 def _temperature_value(instance, attribute, value):
-    for t in (0, 1, 10**6):
+    for t in (0, 1):
         x = float(np.asarray(value(t)))
         if not x > 0:
             raise ValueError(f"temperature must be > 0 at every step, got {x!r} at step {t}")

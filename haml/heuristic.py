@@ -50,10 +50,16 @@ class Heuristic(Protocol):
 
 @runtime_checkable
 class LearningHeuristic(Heuristic, Protocol):
-    """A heuristic that keeps per-session state and learns from the transitions."""
+    """A heuristic that keeps per-session state and learns from the transitions.
 
-    def reset(self, n_sessions: int, rng) -> None:
-        """Start ``n_sessions`` fresh sessions (draw any initial values from ``rng``)."""
+    Both methods are optional for a plain :class:`Heuristic`; a learner calls each one
+    the heuristic has.
+    """
+
+    def reset(self, q: np.ndarray, rng) -> None:
+        """Start a batch: ``q (B, S, A, O)`` is the learner's freshly initialised Q
+        (Table 2: "Initialise Q_t(s, a, o) and H_t(s, a, o)"); draw any random initial
+        values from ``rng``."""
         ...
 
     def observe(self, transition: Transition) -> None:

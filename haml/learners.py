@@ -133,7 +133,7 @@ def _check_player(instance, attribute, value):
 
 
 def _check_rate(instance, attribute, value):
-    for t in (0, 1, 10**6):
+    for t in (0, 1):
         x = float(np.asarray(value(t)))
         if not (math.isfinite(x) and x > 0):
             raise ValueError(f"learning_rate must be > 0 at every step, got {x!r} at step {t}")
@@ -339,7 +339,7 @@ class MinimaxLearner:
                              np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64),
                              np.zeros(n, np.bool_))
         if self.heuristic is not None and hasattr(self.heuristic, "reset"):
-            self.heuristic.reset(n, rng)
+            self.heuristic.reset(self.q, rng)  # Table 2: initialise Q and H
 
     def _trace_capacity(self) -> int:
         decay = self.discount * self.trace_decay

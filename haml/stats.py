@@ -138,7 +138,7 @@ def t_test(a, b, level: float = 0.05) -> TTest:
     flat = (a.var(axis=0) == 0) & (b.var(axis=0) == 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         res = stats.ttest_ind(a, b, axis=0, equal_var=True)
-    t = np.where(flat, np.where(diff == 0, 0.0, np.sign(diff) * np.inf), res.statistic)
+        t = np.where(flat, np.where(diff == 0, 0.0, np.copysign(np.inf, diff)), res.statistic)
     p = np.where(flat, np.where(diff == 0, 1.0, 0.0), res.pvalue)
     df = float(a.shape[0] + b.shape[0] - 2)
     return TTest(t, p, df, float(stats.t.ppf(1 - level / 2, df)))

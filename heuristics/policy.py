@@ -5,8 +5,18 @@
 
 With ``xi = 1`` the suggested action then scores ``max_i Q(s, i, o) + eta`` against every
 opponent action ``o``, strictly above every other action's ``Q(s, a, o)``, so it is the
-greedy (max-min) choice of eq. 5 wherever the policy suggests one, whatever Q is; and
-``H`` is as small as can be while doing so (the paper's "as low as possible").
+greedy (max-min) choice of eq. 5 for the Q that eq. 6 is evaluated on; and ``H`` is as
+small as can be while doing so (the paper's "as low as possible").
+
+Which Q eq. 6 is evaluated on, the paper leaves open (docs/reproduction.md):
+
+- ``q_source="initial"`` (default): the learner's initial Q, once, when the learner
+  starts (Table 2: "Initialise Q_t(s, a, o) and H_t(s, a, o)"). H then stays at the
+  scale of the initial Q values (at most ``1 + eta`` for Q in [0, 1]): it decides the
+  early choices, and the learned Q overrides it once its differences exceed that scale,
+  "leaving the task of how to deviate from the opponent to the learning process".
+- ``q_source="current"``: the current Q at every step. The heuristic action is then the
+  greedy one forever; only exploration ever deviates from it.
 """
 
 from __future__ import annotations
@@ -18,6 +28,38 @@ import numba
 import numpy as np
 
 __all__ = ["PolicyHeuristic"]
+
+
+@numba.njit(cache=True)
+def _margins(policy, q, eta):
+    """``max_i Q(s, i, o) - Q(s, pi^H(s), o) + eta`` for every session and state: (B, S, O)."""
+    B, S, A, O = q.shape
+    out = np.zeros((B, S, O))
+    for b in range(B):
+        for s in range(S):
+            a = policy[s]
+            if a < 0:
+                continue
+            for o in range(O):
+                best = q[b, s, 0, o]
+                for i in range(1, A):
+                    if q[b, s, i, o] > best:
+                        best = q[b, s, i, o]
+                out[b, s, o] = best - q[b, s, a, o] + eta
+    return out
+
+
+@numba.njit(cache=True)
+def _from_margins(policy, margins, states, A):
+    n = states.shape[0]
+    O = margins.shape[2]
+    h = np.zeros((n, A, O))
+    for b in range(n):
+        a = policy[states[b]]
+        if a >= 0:
+            for o in range(O):
+                h[b, a, o] = margins[b, states[b], o]
+    return h
 
 
 @numba.njit(cache=True)
@@ -56,7 +98,12 @@ def _check_eta(instance, attribute, value):
         raise ValueError(f"eta must be finite and >= 0, got {value!r}")
 
 
-@attrs.frozen
+def _check_source(instance, attribute, value):
+    if value not in ("initial", "current"):
+        raise ValueError(f"q_source must be 'initial' or 'current', got {value!r}")
+
+
+@attrs.define(eq=False)
 class PolicyHeuristic:
     """Eq. 6 from a heuristic policy ``pi^H``.
 
@@ -70,14 +117,21 @@ class PolicyHeuristic:
         The margin of eq. 6 ("a small real value, usually 1"), ``>= 0``.
     n_states : int, optional
         If given, ``policy`` must have this length (the game's ``S``).
+    q_source : {"initial", "current"}
+        Evaluate eq. 6 on the learner's initial Q (once, at :meth:`reset`) or on its
+        current Q at every step (see the module docstring).
 
-    ``values(states (B,), q (B, A, O))`` returns ``H (B, A, O)`` (eq. 6).
+    ``values(states (B,), q (B, A, O))`` returns ``H (B, A, O)``. With
+    ``q_source="initial"`` the heuristic holds per-session values: give each learner its
+    own instance.
     """
 
-    policy: np.ndarray = attrs.field(converter=_as_policy, eq=False)
+    policy: np.ndarray = attrs.field(converter=_as_policy)
     n_actions: int = attrs.field()
     eta: float = attrs.field(default=1.0, validator=_check_eta)
     n_states: int | None = attrs.field(default=None)
+    q_source: str = attrs.field(default="initial", validator=_check_source)
+    _margins: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
 
     def __attrs_post_init__(self):
         if isinstance(self.n_actions, bool) or not isinstance(self.n_actions, int | np.integer
@@ -94,11 +148,29 @@ class PolicyHeuristic:
         self.policy.setflags(write=False)
 
     @classmethod
-    def for_game(cls, game, policy, player: int = 0, eta: float = 1.0) -> PolicyHeuristic:
+    def for_game(cls, game, policy, player: int = 0, eta: float = 1.0,
+                 q_source: str = "initial") -> PolicyHeuristic:
         """Checked against ``game``: one entry per state, actions of ``player``'s range."""
-        return cls(policy, game.n_actions[player], eta, game.n_states)
+        if player not in (0, 1):
+            raise ValueError(f"player must be 0 or 1, got {player!r}")
+        return cls(policy, game.n_actions[player], eta, game.n_states, q_source)
+
+    def reset(self, q, rng=None) -> None:
+        """Initialise H from the learner's initial ``q (B, S, A, O)`` (Table 2)."""
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        if q.ndim != 4 or q.shape[1] != self.policy.shape[0] or q.shape[2] != self.n_actions:
+            raise ValueError(f"q must be (B, {self.policy.shape[0]}, {self.n_actions}, O), "
+                             f"got {q.shape}")
+        if self.q_source == "initial":
+            self._margins = _margins(self.policy, q, float(self.eta))
 
     def values(self, states, q):
-        """``H (B, A, O)`` of eq. 6 at ``states (B,)`` given ``Q(s, ., .)`` as ``q (B, A, O)``."""
-        return _eq6(self.policy, np.asarray(states, np.int64),
-                    np.ascontiguousarray(q, dtype=np.float64), float(self.eta))
+        """``H (B, A, O)`` of eq. 6 at ``states (B,)``; ``q (B, A, O)`` is the current Q there."""
+        states = np.asarray(states, np.int64)
+        if self.q_source == "current":
+            return _eq6(self.policy, states, np.ascontiguousarray(q, dtype=np.float64),
+                        float(self.eta))
+        if self._margins is None or self._margins.shape[0] != len(states):
+            raise RuntimeError("PolicyHeuristic(q_source='initial') needs reset(q) with the "
+                               "learner's initial Q first (a learner does this in its reset)")
+        return _from_margins(self.policy, self._margins, states, self.n_actions)

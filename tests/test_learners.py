@@ -1,0 +1,466 @@
+"""The learner skeleton: Table 1 and 2 updates, eq. 5, every option, every variant."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from games.matrix import matching_pennies, rock_paper_scissors
+from games.soccer import soccer
+from haml.exploration import Boltzmann, EpsilonGreedy, Greedy
+from haml.heuristic import Transition
+from haml.learners import (
+    MinimaxLearner,
+    Spreading,
+    hammq,
+    minimax_q,
+    minimax_q_lambda,
+    minimax_qs,
+    minimax_sarsa,
+)
+from haml.play import UniformRandom, play
+from haml.schedules import Alternating, Constant, ExponentialDecay, Harmonic, Until
+from haml.solvers import MaxMin
+from haml.streams import SessionStreams, spawn_generators
+from heuristics.policy import PolicyHeuristic
+from heuristics.soccer import soccer_heuristic_policy
+from tests.toys import CountingSolver, TableHeuristic, loop_game, two_step
+
+A_STATE, B_STATE = 0, 1  # state ids of TwoStep: "A" first, "B" second (breadth-first)
+
+
+def transition(s, a, o, r, s2, terminal=False, truncated=False):
+    """A batch-of-one transition."""
+    as_arr = lambda x, d: np.array([x], d)  # noqa: E731
+    return Transition(as_arr(s, np.int64), as_arr(a, np.int64), as_arr(o, np.int64),
+                      as_arr(r, float), as_arr(s2, np.int64), as_arr(terminal, bool),
+                      as_arr(truncated, bool), np.array([True]))
+
+
+def fresh(learner, n=1, seed=0):
+    learner.reset(n, np.random.default_rng(seed))
+    return learner
+
+
+# -- Table 1: the Minimax-Q update -------------------------------------------------------
+
+def test_minimax_q_update_matches_table_1_by_hand():
+    g = two_step()
+    learner = fresh(minimax_q(g, learning_rate=0.5, discount=0.9))
+    q0 = learner.q.copy()
+    v_b = q0[0, B_STATE].min(axis=1).max()  # eq. 3 at B (rows identical only later)
+    assert learner.v[0, B_STATE] == pytest.approx(v_b)
+    learner.observe(transition(A_STATE, 2, 1, 2.0, B_STATE))
+    want = q0[0, A_STATE, 2] + 0.5 * (2.0 + 0.9 * v_b - q0[0, A_STATE, 2])
+    # the first player moves alone in A: the whole slice Q[A, 2, :] moves (o is ignored)
+    np.testing.assert_allclose(learner.q[0, A_STATE, 2], want)
+    untouched = np.delete(np.arange(3), 2)
+    np.testing.assert_array_equal(learner.q[0, A_STATE, untouched], q0[0, A_STATE, untouched])
+    # V and the policy of the updated state are recomputed (eq. 3)
+    assert learner.v[0, A_STATE] == pytest.approx(learner.q[0, A_STATE].min(axis=1).max())
+    assert learner.pi[0, A_STATE].argmax() == learner.q[0, A_STATE].min(axis=1).argmax()
+
+
+def test_opponent_move_updates_the_slice_of_the_opponent_action():
+    g = two_step()
+    learner = fresh(minimax_q(g, learning_rate=1.0))
+    learner.observe(transition(B_STATE, 0, 2, -4.0, B_STATE, terminal=True))
+    np.testing.assert_allclose(learner.q[0, B_STATE, :, 2], -4.0)
+
+
+def test_terminal_does_not_bootstrap_and_truncation_does():
+    g = loop_game()
+    for truncated in (False, True):
+        learner = fresh(minimax_q(g, learning_rate=1.0, discount=0.5))
+        v0 = learner.v[0, 0]
+        learner.observe(transition(0, 1, 1, 1.0, 0, terminal=not truncated,
+                                   truncated=truncated))
+        want = 1.0 + 0.5 * v0 if truncated else 1.0
+        assert learner.q[0, 0, 1, 1] == pytest.approx(want)
+
+
+@pytest.mark.parametrize("discount", [0.0, 0.5, 0.9])
+def test_discount_is_used(discount):
+    g = loop_game()
+    learner = fresh(minimax_q(g, learning_rate=1.0, discount=discount))
+    v0 = learner.v[0, 0]
+    learner.observe(transition(0, 0, 0, 1.0, 0))
+    assert learner.q[0, 0, 0, 0] == pytest.approx(1.0 + discount * v0)
+
+
+def test_learning_rate_schedule_is_a_function_of_the_session_steps():
+    g = loop_game()
+    learner = fresh(minimax_q(g, learning_rate=ExponentialDecay(0.5, 0.5), discount=0.0))
+    q0 = learner.q[0, 0, 0, 0]
+    learner.observe(transition(0, 0, 0, 1.0, 0))  # step 0: alpha 0.5
+    q1 = q0 + 0.5 * (1.0 - q0)
+    assert learner.q[0, 0, 0, 0] == pytest.approx(q1)
+    learner.observe(transition(0, 0, 0, 1.0, 0))  # step 1: alpha 0.25
+    assert learner.q[0, 0, 0, 0] == pytest.approx(q1 + 0.25 * (1.0 - q1))
+    assert learner.steps[0] == 2
+
+
+def test_visit_clock_counts_each_pair():
+    g = loop_game()
+    learner = fresh(minimax_q(g, learning_rate=Harmonic(1.0, 1.0), learning_rate_clock="visits",
+                              discount=0.0))
+    learner.observe(transition(0, 1, 1, 5.0, 0))  # pair (1, 1): visit 0, alpha 1
+    learner.observe(transition(0, 0, 0, 3.0, 0))  # pair (0, 0): visit 0, alpha 1
+    assert learner.q[0, 0, 0, 0] == pytest.approx(3.0)
+    learner.observe(transition(0, 0, 0, 1.0, 0))  # pair (0, 0): visit 1, alpha 1/2
+    assert learner.q[0, 0, 0, 0] == pytest.approx(2.0)
+    assert learner.visits[0, 0, 0, 0] == 2 and learner.visits[0, 0, 1, 1] == 1
+
+
+def test_q_init_range():
+    learner = fresh(minimax_q(two_step(), q_init=(3.0, 3.0)))
+    np.testing.assert_array_equal(learner.q, 3.0)
+    learner = fresh(minimax_q(two_step(), q_init=(-2.0, -1.0)), n=4)
+    assert learner.q.min() >= -2.0 and learner.q.max() < -1.0
+    assert learner.q.shape == (4, 2, 3, 3)
+
+
+def test_second_player_learns_its_own_side_with_negated_reward():
+    g = matching_pennies()
+    learner = fresh(minimax_q(g, player=1, learning_rate=1.0))
+    # first player's action 0, second's 1: the first gets M[0, 1] = -1, the second +1
+    learner.observe(transition(0, 1, 0, +1.0, 0, terminal=True))  # own action first
+    assert learner.q[0, 0, 1, 0] == pytest.approx(1.0)
+    g2 = learner._view
+    np.testing.assert_array_equal(g2.reward[0, :, :, 0], -g.reward[0, :, :, 0].T)
+
+
+# -- eq. 5 and eq. 6 ---------------------------------------------------------------------
+
+finite = st.floats(-1e3, 1e3, allow_nan=False)
+
+
+def _check_heuristic_action_is_greedy(q, h, policy):
+    value, strategy = MaxMin().solve(q + h)
+    for b in range(len(q)):
+        if policy[b] >= 0:
+            assert strategy[b].argmax() == policy[b]
+            worst = (q[b] + h[b]).min(axis=1)
+            others = np.delete(worst, policy[b])
+            assert others.size == 0 or np.all(worst[policy[b]] > others)
+        else:
+            np.testing.assert_array_equal(h[b], 0.0)
+
+
+@given(q=arrays(np.float64, st.tuples(st.integers(1, 4), st.integers(1, 5), st.integers(1, 5)),
+                elements=finite),
+       data=st.data(), eta=st.floats(1e-3, 10))
+def test_eq6_makes_the_heuristic_action_the_greedy_one(q, data, eta):
+    """For any Q, eq. 6 with xi = 1 makes pi^H(s) the max-min action of eq. 5, with H from
+    the current Q (q_source="current") or from the initial Q at the start ("initial")."""
+    S, A, O = q.shape
+    policy = np.array(data.draw(st.lists(st.integers(-1, A - 1), min_size=S, max_size=S)))
+    states = np.arange(S)
+    current = PolicyHeuristic(policy, A, eta, q_source="current")
+    _check_heuristic_action_is_greedy(q, current.values(states, q), policy)
+    initial = PolicyHeuristic(policy, A, eta, q_source="initial")
+    initial.reset(q[None])  # one session whose S states have Q = q
+    h = np.concatenate([initial.values(np.array([s]), q[s][None]) for s in states])
+    _check_heuristic_action_is_greedy(q, h, policy)
+
+
+def test_initial_heuristic_stays_at_the_initial_scale():
+    """q_source="initial": H is fixed at the start; learned Q differences override it."""
+    q0 = np.zeros((1, 1, 2, 1))
+    q0[0, 0, 0, 0] = 0.5  # action 0 ahead by 0.5; the policy suggests action 1
+    h = PolicyHeuristic(np.array([1]), 2, eta=1.0)
+    h.reset(q0)
+    learned = np.array([[[100.0], [0.0]]])  # later: action 0 ahead by 100
+    np.testing.assert_allclose(h.values(np.array([0]), learned)[0], [[0.0], [1.5]])
+    assert MaxMin().solve(learned + h.values(np.array([0]), learned))[1][0].argmax() == 0
+    now = PolicyHeuristic(np.array([1]), 2, eta=1.0, q_source="current")
+    assert MaxMin().solve(learned + now.values(np.array([0]), learned))[1][0].argmax() == 1
+
+
+def test_initial_heuristic_needs_reset():
+    h = PolicyHeuristic(np.array([1]), 2)
+    with pytest.raises(RuntimeError, match="reset"):
+        h.values(np.array([0]), np.zeros((1, 2, 1)))
+
+
+@pytest.mark.parametrize("eta", [0.0, 1.0, 7.5])
+def test_eq6_values_by_hand(eta):
+    q = np.array([[[1.0, 4.0], [3.0, 2.0], [0.0, 0.0]]])
+    h = PolicyHeuristic(np.array([2]), 3, eta, q_source="current").values(np.array([0]), q)
+    # max_i Q(s, i, o) = (3, 4); action 2 gets (3 - 0 + eta, 4 - 0 + eta)
+    np.testing.assert_allclose(h[0], [[0, 0], [0, 0], [3 + eta, 4 + eta]])
+
+
+def _greedy_first_actions(learner, states, seed=0):
+    return learner.act(states, np.random.default_rng(seed))
+
+
+def test_hammq_acts_on_the_heuristic_and_xi_weights_it():
+    g = soccer()
+    policy = soccer_heuristic_policy(g, 0)
+    states = np.flatnonzero(policy >= 0)[:50]
+    h = PolicyHeuristic.for_game(g, policy)
+    with_h = fresh(hammq(g, h, exploration=Greedy()), n=len(states))
+    np.testing.assert_array_equal(_greedy_first_actions(with_h, states), policy[states])
+    # xi = 0: the heuristic is ignored, the learner plays its own greedy action
+    no_h = fresh(hammq(g, h, xi=0.0, exploration=Greedy()), n=len(states))
+    plain = fresh(minimax_q(g, exploration=Greedy()), n=len(states))
+    np.testing.assert_array_equal(_greedy_first_actions(no_h, states),
+                                  _greedy_first_actions(plain, states))
+    assert np.any(_greedy_first_actions(plain, states) != policy[states])
+
+
+def test_xi_schedules_turn_the_heuristic_off():
+    g = soccer()
+    policy = soccer_heuristic_policy(g, 0)
+    states = np.flatnonzero(policy >= 0)[:50]
+    h = PolicyHeuristic.for_game(g, policy)
+    for xi in (Until(1.0, steps=3), Alternating(1.0, 0.0)):
+        learner = fresh(hammq(g, h, xi=xi, exploration=Greedy()), n=len(states))
+        plain = fresh(minimax_q(g, exploration=Greedy()), n=len(states))
+        np.testing.assert_array_equal(_greedy_first_actions(learner, states), policy[states])
+        learner.steps[:] = 3 if isinstance(xi, Until) else 1
+        np.testing.assert_array_equal(_greedy_first_actions(learner, states),
+                                      _greedy_first_actions(plain, states))
+
+
+@pytest.mark.parametrize("epsilon", [0.0, 0.3, 1.0])
+def test_epsilon_is_the_probability_of_a_random_action(epsilon):
+    g = two_step()
+    n = 20000
+    learner = fresh(minimax_q(g, exploration=EpsilonGreedy(epsilon), q_init=(0, 0)), n=n)
+    learner.q[:, A_STATE, 1, :] = 1.0  # action 1 is greedy
+    learner._refresh(np.zeros(n, np.int64))
+    actions = learner.act(np.zeros(n, np.int64), np.random.default_rng(1))
+    freq = np.bincount(actions, minlength=3) / n
+    want = np.full(3, epsilon / 3)
+    want[1] += 1 - epsilon
+    np.testing.assert_allclose(freq, want, atol=0.015)
+
+
+def test_boltzmann_temperature_is_used():
+    g = two_step()
+    n = 20000
+    for temperature, most in ((0.01, 0.99), (1e6, 0.35)):
+        learner = fresh(minimax_q(g, exploration=Boltzmann(temperature), q_init=(0, 0)), n=n)
+        learner.q[:, A_STATE, 1, :] = 1.0
+        actions = learner.act(np.zeros(n, np.int64), np.random.default_rng(1))
+        assert np.bincount(actions, minlength=3).max() / n == pytest.approx(most, abs=0.02)
+
+
+def test_mixed_strategies_are_sampled_in_simultaneous_states():
+    g = rock_paper_scissors()
+    n = 30000
+    learner = fresh(minimax_q(g, exploration=Greedy(), q_init=(0, 0)), n=n)
+    learner.q[:] = g.reward[0, :, :, 0]  # Q = the RPS payoffs: maximin is uniform
+    learner._refresh(np.zeros(n, np.int64))
+    np.testing.assert_allclose(learner.pi[0, 0], 1 / 3, atol=1e-9)
+    actions = learner.act(np.zeros(n, np.int64), np.random.default_rng(2))
+    np.testing.assert_allclose(np.bincount(actions) / n, 1 / 3, atol=0.01)
+
+
+# -- Theorem 1: the heuristic never enters the update -------------------------------------
+
+@given(seed=st.integers(0, 2**32 - 1), scale=st.floats(0, 1e4))
+def test_q_updates_do_not_depend_on_the_heuristic(seed, scale):
+    """Same transitions, any H: identical Q, V and policy (the core of Theorem 1)."""
+    g = soccer()
+    rng = np.random.default_rng(seed)
+    table = scale * rng.normal(size=(g.n_states, 5, 5))
+    plain = minimax_q(g)
+    accelerated = hammq(g, TableHeuristic(table))
+    plain.reset(2, np.random.default_rng(seed))
+    accelerated.reset(2, np.random.default_rng(seed))
+    states = g.reset(2, rng)
+    for _ in range(60):
+        a = accelerated.act(states, rng)  # the accelerated learner chooses the actions
+        o = rng.integers(5, size=2)
+        s2, r, term = g.step(states, a, o, rng)
+        tr = Transition(states, a, o, r, s2, term, np.zeros(2, bool), np.ones(2, bool))
+        plain.observe(tr)
+        accelerated.observe(tr)
+        states = np.where(term, g.reset(2, rng), s2)
+    np.testing.assert_array_equal(plain.q, accelerated.q)
+    np.testing.assert_array_equal(plain.v, accelerated.v)
+    np.testing.assert_array_equal(plain.pi, accelerated.pi)
+
+
+# -- the variants ---------------------------------------------------------------------
+
+def test_sarsa_target_uses_the_next_actions_chosen():
+    g = loop_game(horizon=10)
+    learner = fresh(minimax_sarsa(g, learning_rate=1.0, discount=0.5))
+    q0 = learner.q.copy()
+    learner.observe(transition(0, 0, 1, 1.0, 0))
+    np.testing.assert_array_equal(learner.q, q0)  # waits for the next actions
+    learner.observe(transition(0, 1, 0, -1.0, 0))
+    assert learner.q[0, 0, 0, 1] == pytest.approx(1.0 + 0.5 * q0[0, 0, 1, 0])
+    # an ending transition is applied at once, bootstrapping from V when truncated
+    learner.observe(transition(0, 1, 1, 2.0, 0, truncated=True))
+    assert learner.q[0, 0, 1, 0] == pytest.approx(-1.0 + 0.5 * q0[0, 0, 1, 1])
+
+
+def test_sarsa_truncation_bootstraps_from_v():
+    g = loop_game(horizon=10)
+    learner = fresh(minimax_sarsa(g, learning_rate=1.0, discount=0.5))
+    v_before = learner.v[0, 0]
+    learner.observe(transition(0, 1, 1, 2.0, 0, truncated=True))
+    assert learner.q[0, 0, 1, 1] == pytest.approx(2.0 + 0.5 * v_before)
+
+
+def test_traces_carry_the_td_error_back():
+    g = two_step()
+    lam, gamma = 0.5, 0.9
+    learner = fresh(minimax_q_lambda(g, trace_decay=lam, learning_rate=1.0, discount=gamma,
+                                     q_init=(0, 0)))
+    learner.observe(transition(A_STATE, 1, 0, 1.0, B_STATE))  # delta_0 = 1 + 0.9 * 0 - 0
+    np.testing.assert_allclose(learner.q[0, A_STATE, 1], 1.0)
+    learner.observe(transition(B_STATE, 0, 2, -4.0, B_STATE, terminal=True))
+    # delta_1 = -4 - 0 reaches the first pair with weight alpha * gamma * lambda
+    np.testing.assert_allclose(learner.q[0, A_STATE, 1], 1.0 + gamma * lam * -4.0)
+    np.testing.assert_allclose(learner.q[0, B_STATE, :, 2], -4.0)
+    assert learner.v[0, A_STATE] == pytest.approx(learner.q[0, A_STATE].min(axis=1).max())
+    # the game ended: traces are cleared, a new game does not reach back
+    learner.observe(transition(A_STATE, 0, 0, 0.0, B_STATE))
+    np.testing.assert_allclose(learner.q[0, A_STATE, 1], 1.0 + gamma * lam * -4.0)
+
+
+def test_spreading_updates_similar_states():
+    g = two_step()
+    spreading = Spreading(indices=[[1], [0]], weights=[[0.5], [0.0]])
+    learner = fresh(minimax_qs(g, spreading, learning_rate=1.0, discount=0.0, q_init=(0, 0)))
+    learner.observe(transition(A_STATE, 1, 2, 2.0, B_STATE))
+    np.testing.assert_allclose(learner.q[0, A_STATE, 1], 2.0)
+    # state B is "similar" with weight 0.5; there the opponent moves: slice [:, o=2]
+    np.testing.assert_allclose(learner.q[0, B_STATE, :, 2], 1.0)
+    assert learner.v[0, B_STATE] == pytest.approx(learner.q[0, B_STATE].min(axis=1).max())
+    plain = fresh(minimax_q(g, learning_rate=1.0, discount=0.0, q_init=(0, 0)))
+    plain.observe(transition(A_STATE, 1, 2, 2.0, B_STATE))
+    np.testing.assert_array_equal(plain.q[0, B_STATE], 0.0)
+
+
+def test_spreading_from_function():
+    g = two_step()
+    s = Spreading.from_function(g, lambda x, y: 0.25)
+    np.testing.assert_array_equal(s.indices, [[1], [0]])
+    np.testing.assert_array_equal(s.weights, 0.25)
+
+
+def test_every_variant_takes_a_heuristic():
+    g = soccer()
+    h = PolicyHeuristic.for_game(g, soccer_heuristic_policy(g, 0))
+    spreading = Spreading(np.zeros((g.n_states, 1), np.int64), np.zeros((g.n_states, 1)))
+    names = {
+        minimax_sarsa(g, heuristic=h).name: "HA-Minimax-SARSA",
+        minimax_q_lambda(g, heuristic=h).name: "HA-Minimax-Q(lambda)",
+        minimax_qs(g, spreading, heuristic=h).name: "HA-Minimax-QS",
+        hammq(g, h).name: "HAMMQ",
+        minimax_q(g).name: "Minimax-Q",
+    }
+    for got, want in names.items():
+        assert got == want
+    for make in (lambda: minimax_sarsa(g, heuristic=h), lambda: minimax_q_lambda(g, heuristic=h),
+                 lambda: minimax_qs(g, spreading, heuristic=h)):
+        learner = make()
+        out = play(g, learner, UniformRandom(5), 3, SessionStreams.from_seed(1, 2))
+        assert out.returns.shape == (2, 3)
+
+
+def test_solver_choice_is_used():
+    g = two_step()
+    counting = CountingSolver(MaxMin())
+    learner = fresh(minimax_q(g, solvers=counting))
+    assert counting.matrices == g.n_states  # V of every state at reset
+    learner.observe(transition(A_STATE, 0, 0, 0.0, B_STATE))
+    assert counting.calls == 2
+    own_only = CountingSolver(MaxMin())
+    fresh(minimax_q(g, solvers={"own": own_only}))
+    assert own_only.matrices == 1  # only state A is the learner's own move
+
+
+def test_simultaneous_states_use_an_exact_solver_by_default():
+    g = rock_paper_scissors()
+    learner = minimax_q(g)
+    assert not isinstance(learner._solver_list[0], MaxMin)
+
+
+# -- determinism and batches ---------------------------------------------------------------
+
+def test_same_seed_same_result_and_sessions_independent_of_the_batch():
+    g = soccer()
+    h = PolicyHeuristic.for_game(g, soccer_heuristic_policy(g, 0))
+    make = lambda: hammq(g, h)  # noqa: E731
+    batch = play(g, make(), UniformRandom(5), 20, SessionStreams.from_seed(7, 3))
+    again = play(g, make(), UniformRandom(5), 20, SessionStreams.from_seed(7, 3))
+    np.testing.assert_array_equal(batch.returns, again.returns)
+    for i, gen in enumerate(spawn_generators(7, 3)):
+        alone = play(g, make(), UniformRandom(5), 20, SessionStreams([gen]))
+        np.testing.assert_array_equal(alone.returns[0], batch.returns[i])
+        np.testing.assert_array_equal(alone.lengths[0], batch.lengths[i])
+    other = play(g, make(), UniformRandom(5), 20, SessionStreams.from_seed(8, 3))
+    assert not np.array_equal(other.lengths, batch.lengths)
+
+
+# -- bad input ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"discount": 1.0}, "discount"),
+    ({"discount": -0.1}, "discount"),
+    ({"learning_rate": 0.0}, "learning_rate"),
+    ({"learning_rate": -1.0}, "learning_rate"),
+    ({"player": 2}, "player"),
+    ({"target": "td"}, "target"),
+    ({"trace_decay": 1.5}, "trace_decay"),
+    ({"q_init": (1.0, 0.0)}, "q_init"),
+    ({"q_init": (0.0, np.inf)}, "q_init"),
+    ({"learning_rate_clock": "wall"}, "learning_rate_clock"),
+    ({"solvers": {"mine": MaxMin()}}, "solvers"),
+    ({"xi": np.nan}, "xi"),
+])
+def test_bad_learner_arguments_raise_value_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        MinimaxLearner(two_step(), **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"heuristic": "not a heuristic"}, "heuristic"),
+    ({"discount": "0.9"}, "discount"),
+    ({"exploration": 0.2}, "exploration"),
+    ({"solvers": "maxmin"}, "solvers"),
+    ({"learning_rate": "fast"}, "learning_rate"),
+])
+def test_wrong_types_raise_type_errors(kwargs, match):
+    with pytest.raises(TypeError, match=match):
+        MinimaxLearner(two_step(), **kwargs)
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: EpsilonGreedy(1.2), "epsilon"),
+    (lambda: EpsilonGreedy(-0.1), "epsilon"),
+    (lambda: ExponentialDecay(1.0, 1.5), "decay"),
+    (lambda: ExponentialDecay(1.0, 0.0), "decay"),
+    (lambda: ExponentialDecay(0.0, 0.9), "initial"),
+    (lambda: Boltzmann(0.0), "temperature"),
+    (lambda: PolicyHeuristic(np.array([0, 5]), 5), "policy"),
+    (lambda: PolicyHeuristic(np.array([[0, 1]]), 5), "policy"),
+    (lambda: PolicyHeuristic(np.array([0, 1]), 5, n_states=3), "policy"),
+    (lambda: PolicyHeuristic(np.array([0, -2]), 5), "policy"),
+    (lambda: PolicyHeuristic(np.array([0]), 5, eta=-1.0), "eta"),
+    (lambda: Constant(np.inf), "value"),
+    (lambda: PolicyHeuristic(np.array([0]), 5, q_source="later"), "q_source"),
+    (lambda: Until(1.0, steps=-1), "steps"),
+])
+def test_bad_part_arguments_raise(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_zero_sessions_and_use_before_reset():
+    learner = minimax_q(two_step())
+    with pytest.raises(RuntimeError, match="reset"):
+        learner.act(np.array([0]), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="n_sessions"):
+        learner.reset(0, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="n_sessions"):
+        SessionStreams.from_seed(0, 0)

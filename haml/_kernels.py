@@ -12,16 +12,23 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+# Inner loops run over a flat (A * O) axis: numba indexes a 3-d view of a contiguous array
+# much faster than the 4-d one (measured: 2-4x on gathers at B = 30 and 1000).
+
 
 @numba.njit(cache=True)
 def gather(q, s):
     """``m[b] = q[b, s[b]]``: ``(B, A, O)``."""
     n = s.shape[0]
     A, O = q.shape[2], q.shape[3]
-    m = np.empty((n, A, O))
+    c = A * O
+    qf = q.reshape(q.shape[0], q.shape[1], c)
+    m = np.empty((n, c))
     for b in range(n):
-        m[b] = q[b, s[b]]
-    return m
+        sb = s[b]
+        for i in range(c):
+            m[b, i] = qf[b, sb, i]
+    return m.reshape(n, A, O)
 
 
 @numba.njit(cache=True)
@@ -29,45 +36,69 @@ def gather_flat(q, sess, s):
     """``m[i] = q[sess[i], s[i]]`` for flat index lists: ``(N, A, O)``."""
     n = s.shape[0]
     A, O = q.shape[2], q.shape[3]
-    m = np.empty((n, A, O))
+    c = A * O
+    qf = q.reshape(q.shape[0], q.shape[1], c)
+    m = np.empty((n, c))
     for i in range(n):
-        m[i] = q[sess[i], s[i]]
-    return m
+        bi, si = sess[i], s[i]
+        for j in range(c):
+            m[i, j] = qf[bi, si, j]
+    return m.reshape(n, A, O)
 
 
 @numba.njit(cache=True)
 def add_scaled(m, h, xi):
     """``m[b] + xi[b] * h[b]``: the scores of eq. 5, ``(B, A, O)``."""
-    out = np.empty_like(m)
-    for b in range(m.shape[0]):
-        out[b] = m[b] + xi[b] * h[b]
-    return out
+    n, A, O = m.shape
+    c = A * O
+    mf = m.reshape(n, c)
+    hf = h.reshape(n, c)
+    out = np.empty((n, c))
+    for b in range(n):
+        x = xi[b]
+        for i in range(c):
+            out[b, i] = mf[b, i] + x * hf[b, i]
+    return out.reshape(n, A, O)
 
 
 @numba.njit(cache=True)
 def gather_rows(pi, s):
     """``out[b] = pi[b, s[b]]``: ``(B, A)``."""
     n = s.shape[0]
-    out = np.empty((n, pi.shape[2]))
+    A = pi.shape[2]
+    out = np.empty((n, A))
     for b in range(n):
-        out[b] = pi[b, s[b]]
+        sb = s[b]
+        for i in range(A):
+            out[b, i] = pi[b, sb, i]
     return out
 
 
 @numba.njit(cache=True)
 def scatter_flat(v, pi, sess, s, value, strategy):
     """``v[sess[i], s[i]] = value[i]``; ``pi[sess[i], s[i]] = strategy[i]``."""
+    A = pi.shape[2]
     for i in range(s.shape[0]):
-        v[sess[i], s[i]] = value[i]
-        pi[sess[i], s[i]] = strategy[i]
+        bi, si = sess[i], s[i]
+        v[bi, si] = value[i]
+        for j in range(A):
+            pi[bi, si, j] = strategy[i, j]
 
 
 @numba.njit(cache=True)
 def scatter(v, pi, s, value, strategy):
     """``v[b, s[b]] = value[b]``; ``pi[b, s[b]] = strategy[b]``."""
+    A = pi.shape[2]
     for b in range(s.shape[0]):
-        v[b, s[b]] = value[b]
-        pi[b, s[b]] = strategy[b]
+        sb = s[b]
+        v[b, sb] = value[b]
+        for j in range(A):
+            pi[b, sb, j] = strategy[b, j]
+
+
+@numba.njit(cache=True, inline="always")
+def _minimax_target_one(v, b, r, s2, terminal, gamma):
+    return r if terminal else r + gamma * v[b, s2]
 
 
 @numba.njit(cache=True)
@@ -76,7 +107,7 @@ def minimax_target(v, r, s2, terminal, gamma):
     n = r.shape[0]
     out = np.empty(n)
     for b in range(n):
-        out[b] = r[b] if terminal[b] else r[b] + gamma * v[b, s2[b]]
+        out[b] = _minimax_target_one(v, b, r[b], s2[b], terminal[b], gamma)
     return out
 
 
@@ -90,31 +121,36 @@ def sarsa_target(q, r, s2, a2, o2, terminal, gamma):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _slice_update(q, role, b, s, a, o, target, step):
     """Move ``q[b, s, slice]`` toward ``target`` by ``step``; the slice follows the mover."""
     r = role[s]
+    A, O = q.shape[2], q.shape[3]
+    qf = q.reshape(q.shape[0], q.shape[1], A * O)
     if r == 0:
-        for j in range(q.shape[3]):
-            q[b, s, a, j] += step * (target - q[b, s, a, j])
+        base = a * O
+        for j in range(O):
+            qf[b, s, base + j] += step * (target - qf[b, s, base + j])
     elif r == 1:
-        for i in range(q.shape[2]):
-            q[b, s, i, o] += step * (target - q[b, s, i, o])
+        for i in range(A):
+            qf[b, s, i * O + o] += step * (target - qf[b, s, i * O + o])
     else:
-        q[b, s, a, o] += step * (target - q[b, s, a, o])
+        qf[b, s, a * O + o] += step * (target - qf[b, s, a * O + o])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _slice_add(q, role, b, s, a, o, amount):
     r = role[s]
+    A, O = q.shape[2], q.shape[3]
+    qf = q.reshape(q.shape[0], q.shape[1], A * O)
     if r == 0:
-        for j in range(q.shape[3]):
-            q[b, s, a, j] += amount
+        for j in range(O):
+            qf[b, s, a * O + j] += amount
     elif r == 1:
-        for i in range(q.shape[2]):
-            q[b, s, i, o] += amount
+        for i in range(A):
+            qf[b, s, i * O + o] += amount
     else:
-        q[b, s, a, o] += amount
+        qf[b, s, a * O + o] += amount
 
 
 @numba.njit(cache=True)
@@ -123,6 +159,42 @@ def update(q, role, s, a, o, target, alpha, mask):
     for b in range(s.shape[0]):
         if mask[b]:
             _slice_update(q, role, b, s[b], a[b], o[b], target[b], alpha[b])
+
+
+@numba.njit(cache=True)
+def update_gather(q, role, s, a, o, target, alpha, mask):
+    """:func:`update`, then return the updated ``q[b, s[b]]`` as ``(B, A, O)``."""
+    n = s.shape[0]
+    A, O = q.shape[2], q.shape[3]
+    c = A * O
+    qf = q.reshape(q.shape[0], q.shape[1], c)
+    m = np.empty((n, c))
+    for b in range(n):
+        sb = s[b]
+        if mask[b]:
+            _slice_update(q, role, b, sb, a[b], o[b], target[b], alpha[b])
+        for i in range(c):
+            m[b, i] = qf[b, sb, i]
+    return m.reshape(n, A, O)
+
+
+@numba.njit(cache=True)
+def minimax_update_gather(q, v, role, s, a, o, r, s2, terminal, gamma, alpha, mask):
+    """Table 1 in one pass: ``Q(s, a, o) += alpha (r + gamma V(s') - Q(s, a, o))`` (no
+    bootstrap when terminal), then the updated ``q[b, s[b]]`` as ``(B, A, O)``."""
+    n = s.shape[0]
+    A, O = q.shape[2], q.shape[3]
+    c = A * O
+    qf = q.reshape(q.shape[0], q.shape[1], c)
+    m = np.empty((n, c))
+    for b in range(n):
+        sb = s[b]
+        if mask[b]:
+            target = _minimax_target_one(v, b, r[b], s2[b], terminal[b], gamma)
+            _slice_update(q, role, b, sb, a[b], o[b], target, alpha[b])
+        for i in range(c):
+            m[b, i] = qf[b, sb, i]
+    return m.reshape(n, A, O)
 
 
 @numba.njit(cache=True)
@@ -206,3 +278,11 @@ def trace_update(q, role, tr_s, tr_a, tr_o, tr_w, tr_n, s, a, o, target, alpha, 
         tr_w[b, m] = 1.0
         tr_n[b] = m + 1
     return touched
+
+
+@numba.njit(cache=True)
+def count_steps(steps, active):
+    """``steps[b] += 1`` for the active sessions."""
+    for b in range(steps.shape[0]):
+        if active[b]:
+            steps[b] += 1

@@ -34,27 +34,28 @@ class Exploration(Protocol):
 
 @numba.njit(cache=True)
 def _epsilon_greedy(strategy, epsilon, u):
+    """Row ``b``: uniform action if ``u[b, 0] < epsilon[b]``, else inverse CDF of ``u[b, 1]``."""
     n, A = strategy.shape
     out = np.empty(n, np.int64)
     for b in range(n):
         if u[b, 0] < epsilon[b]:
             a = int(u[b, 1] * A)
             out[b] = a if a < A else A - 1
-        else:
-            acc = 0.0
-            a = A - 1
-            for i in range(A):
-                acc += strategy[b, i]
-                if u[b, 1] < acc:
+            continue
+        acc = 0.0
+        a = -1
+        last = 0
+        x = u[b, 1]
+        for i in range(A):
+            p = strategy[b, i]
+            if p > 0.0:
+                last = i
+                acc += p
+                if x < acc:
                     a = i
                     break
-            # a strategy whose mass sums slightly below 1 gives the last positive action
-            if a == A - 1 and strategy[b, A - 1] <= 0.0:
-                for i in range(A - 1, -1, -1):
-                    if strategy[b, i] > 0.0:
-                        a = i
-                        break
-            out[b] = a
+        # a strategy whose mass sums slightly below 1 gives its last positive action
+        out[b] = a if a >= 0 else last
     return out
 
 

@@ -181,9 +181,8 @@ class TabularGame:
         terminal : ndarray (B,) bool
         """
         u = rng.random((len(states),))
-        return _step(self.next_state, self.prob, self.reward, self.terminal,
-                     np.asarray(states, np.int64), np.asarray(actions, np.int64),
-                     np.asarray(other_actions, np.int64), u)
+        return _step(self.next_state, self.prob, self.reward, self.terminal, _ids(states),
+                     _ids(actions), _ids(other_actions), u)
 
     def check_actions(self, states, actions, other_actions) -> None:
         """Raise ``ValueError`` if any id is out of range (use at a public boundary)."""
@@ -216,6 +215,11 @@ class TabularGame:
         if player not in (0, 1):
             raise ValueError(f"player must be 0 or 1, got {player!r}")
         return self if player == 0 else self.swapped()
+
+
+def _ids(x) -> np.ndarray:
+    """``x`` as an int64 array (no copy when it already is one)."""
+    return x if type(x) is np.ndarray and x.dtype == np.int64 else np.asarray(x, np.int64)
 
 
 def _check_sessions(n_sessions) -> int:

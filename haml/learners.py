@@ -39,7 +39,7 @@ from haml import _kernels as k
 from haml.exploration import EpsilonGreedy, Exploration
 from haml.game import BOTH, FIRST, SECOND, TabularGame, _check_sessions
 from haml.heuristic import Heuristic, Transition
-from haml.schedules import ExponentialDecay, Schedule, as_schedule, batch_values
+from haml.schedules import Constant, ExponentialDecay, Schedule, as_schedule, batch_values
 from haml.solvers import MaxMin, StageSolver
 
 __all__ = [
@@ -246,11 +246,15 @@ class MinimaxLearner:
     _solver_list: tuple = attrs.field(init=False, repr=False)
     _traces: tuple | None = attrs.field(init=False, default=None, repr=False)
     _pending: tuple | None = attrs.field(init=False, default=None, repr=False)
+    _heuristic_learns: bool = attrs.field(init=False, default=False, repr=False)
+    _xi_constant: bool = attrs.field(init=False, default=False, repr=False)
 
     def __attrs_post_init__(self):
         self._view = self.game.as_seen_by(self.player)
         self._role = np.ascontiguousarray(self._view.mover, dtype=np.int64)
         self._solver_list, self._solver_of_state = self._assign_solvers()
+        self._heuristic_learns = hasattr(self.heuristic, "observe")
+        self._xi_constant = isinstance(self.xi, Constant) and self.xi.value != 0
         if self.spreading is not None:
             if not isinstance(self.spreading, Spreading):
                 raise TypeError(f"spreading must be a Spreading, got {self.spreading!r}")
@@ -346,7 +350,7 @@ class MinimaxLearner:
         cap = self.game.horizon or 1000
         if decay < 1.0:
             # traces below 1e-12 change nothing a float64 Q can hold at this scale
-            cap = min(cap, int(math.ceil(math.log(1e-12) / math.log(decay))) + 1 if decay > 0
+            cap = min(cap, math.ceil(math.log(1e-12) / math.log(decay)) + 1 if decay > 0
                       else 1)
         return max(1, cap)
 
@@ -365,7 +369,7 @@ class MinimaxLearner:
         if self.heuristic is None:
             return m, False
         xi = batch_values(self.xi, self.steps, len(states))
-        if not xi.any():
+        if not (self._xi_constant or xi.any()):
             return m, False
         h = np.ascontiguousarray(self.heuristic.values(states, m), dtype=np.float64)
         return k.add_scaled(m, h, xi), True
@@ -401,17 +405,25 @@ class MinimaxLearner:
     def observe(self, transition: Transition) -> None:
         """Learn from one step of every active session (Table 1; Table 2 with H)."""
         self._check_reset()
-        if self.heuristic is not None and hasattr(self.heuristic, "observe"):
+        if self._heuristic_learns:
             self.heuristic.observe(transition)  # Table 2: update H_t, then Q
         if self.target == "sarsa":
             self._observe_sarsa(transition)
+        elif self._traces is None and self.spreading is None:
+            tr = transition  # Table 1 in one pass over the batch
+            alpha = self._rates(tr.states, tr.actions, tr.other_actions, tr.active)
+            m = k.minimax_update_gather(self.q, self.v, self._role, tr.states, tr.actions,
+                                        tr.other_actions, tr.rewards, tr.next_states,
+                                        tr.terminal, self.discount, alpha, tr.active)
+            value, strategy = self._solve(tr.states, m)
+            k.scatter(self.v, self.pi, tr.states, value, strategy)
         else:
             tr = transition
             target = k.minimax_target(self.v, tr.rewards, tr.next_states, tr.terminal,
                                       self.discount)
             self._apply(tr.states, tr.actions, tr.other_actions, target, tr.active,
                         tr.terminal | tr.truncated)
-        self.steps += transition.active
+        k.count_steps(self.steps, transition.active)
 
     def _rates(self, s, a, o, mask):
         if self.visits is not None:
@@ -433,8 +445,10 @@ class MinimaxLearner:
             touched.append(k.spread_update(self.q, self._role, self.spreading.indices,
                                            self.spreading.weights, s, a, o, target, alpha,
                                            mask))
-        k.update(self.q, self._role, s, a, o, target, alpha, mask)
-        self._refresh(s)
+        # Table 1's update, then V and the policy of the updated states from the new Q
+        m = k.update_gather(self.q, self._role, s, a, o, target, alpha, mask)
+        value, strategy = self._solve(s, m)
+        k.scatter(self.v, self.pi, s, value, strategy)
         for t in touched:
             sess, col = np.nonzero(t >= 0)
             if sess.size:

@@ -21,6 +21,7 @@ import math
 from typing import Protocol, runtime_checkable
 
 import attrs
+import numba
 import numpy as np
 
 __all__ = [
@@ -126,10 +127,36 @@ class Alternating:
         return np.where(np.asarray(t) % 2 == 0, self.first, self.second)[()]
 
 
+_CONSTANT_ROWS: dict = {}
+
+
+@numba.njit(cache=True)
+def _exponential(initial, decay, t):
+    out = np.empty(t.shape[0])
+    log_decay = np.log(decay)
+    for b in range(t.shape[0]):
+        out[b] = initial * np.exp(t[b] * log_decay)
+    return out
+
+
 def batch_values(schedule: Schedule, t, n: int) -> np.ndarray:
-    """``schedule(t)`` as a contiguous float64 array ``(n,)`` (one value per session)."""
-    if type(schedule) is Constant:
-        return np.full(n, schedule.value)
+    """``schedule(t)`` as a contiguous float64 array ``(n,)`` (one value per session).
+
+    The built-in schedules take fast paths (learners call this at every step); the
+    returned array must not be written to.
+    """
+    kind = type(schedule)
+    if kind is Constant:
+        key = (schedule.value, n)
+        row = _CONSTANT_ROWS.get(key)
+        if row is None:
+            if len(_CONSTANT_ROWS) > 256:
+                _CONSTANT_ROWS.clear()
+            row = _CONSTANT_ROWS[key] = np.full(n, schedule.value)
+            row.setflags(write=False)
+        return row
+    if kind is ExponentialDecay and type(t) is np.ndarray and t.shape == (n,):
+        return _exponential(float(schedule.initial), float(schedule.decay), t)
     x = np.asarray(schedule(t), dtype=np.float64)
     if x.shape != (n,):
         x = np.broadcast_to(x, (n,))

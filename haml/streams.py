@@ -55,8 +55,10 @@ class SessionStreams:
             raise ValueError(f"buffer_size must be a positive int, got {buffer_size!r}")
         self.generators = generators
         self.buffer_size = buffer_size
-        self._buffer = np.empty((len(generators), buffer_size))
+        # (L, B): the draw of one value per session is a contiguous row
+        self._buffer = np.empty((buffer_size, len(generators)))
         self._position = buffer_size
+        self._n = len(generators)
 
     @classmethod
     def from_seed(cls, seed, n_sessions: int, buffer_size: int = 4096) -> SessionStreams:
@@ -72,23 +74,32 @@ class SessionStreams:
 
     def random(self, size) -> np.ndarray:
         """Uniforms in [0, 1) of shape ``size``; ``size[0]`` must be the number of sessions."""
-        if isinstance(size, int | np.integer):
-            size = (int(size),)
+        if type(size) is tuple and len(size) == 1 and size[0] == self._n:
+            per_session = 1  # the hot path: one value per session
         else:
-            size = tuple(size)
-        if not size or size[0] != self.n_sessions:
-            raise ValueError(
-                f"size must start with the number of sessions {self.n_sessions}, got {size}")
-        per_session = math.prod(size[1:])
+            if isinstance(size, int | np.integer):
+                size = (int(size),)
+            else:
+                size = tuple(size)
+            if not size or size[0] != self._n:
+                raise ValueError(f"size must start with the number of sessions {self._n}, "
+                                 f"got {size}")
+            per_session = math.prod(size[1:])
         if per_session > self.buffer_size:
-            out = np.empty((self.n_sessions, per_session))
+            out = np.empty((self._n, per_session))
             for b, g in enumerate(self.generators):
                 g.random(out=out[b])
             return out.reshape(size)
-        if self._position + per_session > self.buffer_size:
-            for b, g in enumerate(self.generators):
-                self._buffer[b] = g.random(self.buffer_size)
-            self._position = 0
         p = self._position
+        if p + per_session > self.buffer_size:
+            fresh = np.empty((self._n, self.buffer_size))
+            for b, g in enumerate(self.generators):
+                g.random(out=fresh[b])
+            self._buffer[:] = fresh.T
+            p = 0
         self._position = p + per_session
-        return self._buffer[:, p:p + per_session].reshape(size)
+        # copies: a caller may keep what it drew past the next refill
+        if per_session == 1:
+            return self._buffer[p].copy() if len(size) == 1 else self._buffer[p].reshape(size)
+        out = self._buffer[p:p + per_session].T.copy()
+        return out if len(size) == 2 else out.reshape(size)

@@ -53,13 +53,14 @@ def _margins(policy, q, eta):
 def _from_margins(policy, margins, states, A):
     n = states.shape[0]
     O = margins.shape[2]
-    h = np.zeros((n, A, O))
+    h = np.zeros((n, A * O))
     for b in range(n):
-        a = policy[states[b]]
+        sb = states[b]
+        a = policy[sb]
         if a >= 0:
             for o in range(O):
-                h[b, a, o] = margins[b, states[b], o]
-    return h
+                h[b, a * O + o] = margins[b, sb, o]
+    return h.reshape(n, A, O)
 
 
 @numba.njit(cache=True)

@@ -137,7 +137,7 @@ finite = st.floats(-1e3, 1e3, allow_nan=False)
 
 
 def _check_heuristic_action_is_greedy(q, h, policy):
-    value, strategy = MaxMin().solve(q + h)
+    _, strategy = MaxMin().solve(q + h)
     for b in range(len(q)):
         if policy[b] >= 0:
             assert strategy[b].argmax() == policy[b]
@@ -154,7 +154,7 @@ def _check_heuristic_action_is_greedy(q, h, policy):
 def test_eq6_makes_the_heuristic_action_the_greedy_one(q, data, eta):
     """For any Q, eq. 6 with xi = 1 makes pi^H(s) the max-min action of eq. 5, with H from
     the current Q (q_source="current") or from the initial Q at the start ("initial")."""
-    S, A, O = q.shape
+    S, A, _ = q.shape
     policy = np.array(data.draw(st.lists(st.integers(-1, A - 1), min_size=S, max_size=S)))
     states = np.arange(S)
     current = PolicyHeuristic(policy, A, eta, q_source="current")

@@ -221,13 +221,14 @@ def main(argv=None) -> dict:
     summary = {
         "setups": {name: {k: s[k] for k in keys} for name, s in summaries.items()},
         "t_test": t_summary,
-        "config": {"sessions": args.sessions, "matches": args.matches, "games": args.games,
+        "config": {**{k: v for k, v in results["hammq_vs_random"].config.items()
+                      if k not in ("name", "seed", "n_sessions", "n_matches", "games_per_match")},
+                   "sessions": args.sessions, "matches": args.matches, "games": args.games,
                    "moves": args.moves, "seed": args.seed, "workers": args.workers,
-                   **results["hammq_vs_random"].config},
+                   "setup_seeds": {name: r.config["seed"] for name, r in results.items()}},
         "paper": {"table3": PAPER_GOALS, "table4": PAPER_MATCHES},
         "wall_seconds": wall,
     }
-    summary["config"].pop("name", None)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"\nwrote {args.out}/: figure3.png .. figure6.png, summary.json, raw outcomes")
     return summary

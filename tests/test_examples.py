@@ -1,0 +1,59 @@
+"""The examples and the documentation's code run as written."""
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_littman_soccer_runs_end_to_end_on_a_tiny_budget(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "examples" / "littman_soccer.py"), "--sessions", "3",
+           "--matches", "4", "--games", "2", "--seed", "5", "--workers", "1", "--out", str(out)]
+    first = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, check=True)
+    assert "Table 3" in first.stdout and "Table 4" in first.stdout
+    for n in (3, 4, 5, 6):
+        assert (out / f"figure{n}.png").stat().st_size > 1000
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["setups"]) == {"minimax_q_vs_random", "hammq_vs_random",
+                                      "minimax_q_vs_minimax_q", "hammq_vs_minimax_q"}
+    for setup in summary["setups"].values():
+        for key in ("goals_for", "goals_against", "matches_won", "matches_lost"):
+            assert set(setup[key]) == {"mean", "sd"}
+        assert setup["matches_won"]["mean"] + setup["matches_lost"]["mean"] <= 4
+    assert set(summary["t_test"]) == {"random", "minimax_q"}
+    assert 0 <= summary["t_test"]["random"]["last_significant_match"] <= 4
+    assert summary["config"]["sessions"] == 3 and summary["config"]["seed"] == 5
+    assert summary["wall_seconds"] > 0
+    # same seed, same numbers
+    again = subprocess.run(cmd[:-1] + [str(tmp_path / "again")], capture_output=True,
+                           text=True, cwd=tmp_path, check=True)
+    second = json.loads((tmp_path / "again" / "summary.json").read_text())
+    assert second["setups"] == summary["setups"]
+    assert _strip_times(first.stdout) == _strip_times(again.stdout)
+
+
+def _strip_times(text):
+    return re.sub(r"\d+\.\d+ s", "", re.sub(r"wrote .*", "", text))
+
+
+def test_littman_soccer_rejects_bad_flags(tmp_path):
+    cmd = [sys.executable, str(ROOT / "examples" / "littman_soccer.py"), "--sessions", "0"]
+    result = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode != 0 and "--sessions" in result.stderr
+
+
+def _python_blocks(path):
+    return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
+
+
+@pytest.mark.parametrize("page", ["getting-started.md"])
+def test_documentation_code_runs(page):
+    namespace: dict = {}
+    for block in _python_blocks(ROOT / "docs" / page):
+        exec(compile(block, f"docs/{page}", "exec"), namespace)  # noqa: S102

@@ -31,6 +31,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run from a checkout without installing
     sys.path.insert(0, str(ROOT))
@@ -92,6 +94,13 @@ def random_player(game, player) -> UniformRandom:
     return UniformRandom.for_game(game, player)
 
 
+def equilibrium_recorder(game, n_sessions, n_games, *, every_games):
+    """Distance of V to V* and exploitability of the greedy policy every few games."""
+    from haml.monitors import EquilibriumRecorder
+
+    return EquilibriumRecorder(game, DISCOUNT, n_sessions, n_games, every=every_games)
+
+
 def setups(args) -> list[Setup]:
     """The four training setups of section 5, each with its own seed stream."""
     game = functools.partial(soccer, moves=args.moves, goal_reward=GOAL_REWARD)
@@ -107,9 +116,13 @@ def setups(args) -> list[Setup]:
                    "exploration": EXPLORATION, "discount": DISCOUNT, "eta": ETA, "xi": XI,
                    "goal_reward": GOAL_REWARD, "q_init": [0.0, 1.0],
                    "heuristic_q": args.heuristic_q}
+    recorder = None
+    if args.equilibrium_every:
+        recorder = functools.partial(equilibrium_recorder,
+                                     every_games=args.equilibrium_every * args.games)
     return [Setup(name, game, first, second, n_sessions=args.sessions,
                   n_matches=args.matches, games_per_match=args.games, seed=(args.seed, k),
-                  description=description)
+                  description=description, recorder=recorder)
             for k, (name, (first, second)) in enumerate(players.items())]
 
 
@@ -161,6 +174,9 @@ def main(argv=None) -> dict:
                         default="alternating",
                         help="alternating: the paper's section 5; simultaneous: Littman 1994")
     parser.add_argument("--seed", type=int, default=0, help="root seed")
+    parser.add_argument("--equilibrium-every", type=int, default=0, metavar="M",
+                        help="every M matches, record each learner's sup-norm distance of V "
+                             "to V* and the exploitability of its greedy policy (0: off)")
     parser.add_argument("--heuristic-q", choices=["initial", "current"], default="initial",
                         help="the Q that eq. 6 is evaluated on: the learner's initial Q "
                              "(once) or its current Q (every step); see docs/reproduction.md")
@@ -172,6 +188,9 @@ def main(argv=None) -> dict:
     for name in ("sessions", "matches", "games", "workers"):
         if getattr(args, name) < 1:
             parser.error(f"--{name} must be at least 1, got {getattr(args, name)}")
+    if not 0 <= args.equilibrium_every <= args.matches:
+        parser.error(f"--equilibrium-every must lie in [0, --matches], "
+                     f"got {args.equilibrium_every}")
     if args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
 
@@ -229,9 +248,45 @@ def main(argv=None) -> dict:
         "paper": {"table3": PAPER_GOALS, "table4": PAPER_MATCHES},
         "wall_seconds": wall,
     }
+    if args.equilibrium_every:
+        summary["equilibrium"] = _equilibrium(results, args)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"\nwrote {args.out}/: figure3.png .. figure6.png, summary.json, raw outcomes")
     return summary
+
+
+def _equilibrium(results, args) -> dict:
+    """Figures 7 and 8 (distance to equilibrium) and their numbers for summary.json."""
+    from haml.plots import plot_learning_curves
+
+    every = args.equilibrium_every
+    matches = every * np.arange(1, args.matches // every + 1)
+    out = {"matches": matches.tolist()}
+    for key, fig, ylabel in (("value_distance", 7, "max_s |V(s) - V*(s)|"),
+                             ("exploitability", 8, "exploitability of the greedy policy"),
+                             ("mean_value_distance", 9, "mean_s |V(s) - V*(s)|")):
+        curves = {}
+        for name, r in results.items():
+            learner_label, opponent_label = LABELS[name].split(" x ")
+            record = r.records[key]  # (B, 2, R)
+            curves[f"{learner_label} (x {opponent_label})"] = record[:, 0]
+            if "Minimax-Q" in opponent_label:
+                curves[f"{opponent_label} opponent (x {learner_label})"] = record[:, 1]
+            out.setdefault(name, {})[key] = {
+                "learner": np.nanmean(record[:, 0], axis=0).tolist(),
+                "opponent": (np.nanmean(record[:, 1], axis=0).tolist()
+                             if "Minimax-Q" in opponent_label else None)}
+        plot_learning_curves(curves, args.out / f"figure{fig}.png", x=matches, log=True,
+                             ylabel=ylabel, title=f"Figure {fig}: {ylabel} ({args.moves})")
+    print(f"\ndistance to equilibrium every {every} matches (figures 7-9), learner's side, "
+          f"first -> last record:")
+    for name in results:
+        d = out[name]["value_distance"]["learner"]
+        m = out[name]["mean_value_distance"]["learner"]
+        e = out[name]["exploitability"]["learner"]
+        print(f"  {LABELS[name]:<24} max|V - V*| {d[0]:7.1f} -> {d[-1]:7.1f}   mean|V - V*| "
+              f"{m[0]:6.1f} -> {m[-1]:6.1f}   exploitability {e[0]:6.1f} -> {e[-1]:6.1f}")
+    return out
 
 
 def _figures(figures, out: Path, moves: str) -> None:

@@ -63,6 +63,11 @@ class Setup:
         setup ``k`` of an experiment its own independent streams.
     description : dict
         JSON-serialisable facts about the setup (parameters), stored with the results.
+    recorder : callable (TabularGame, n_sessions, n_games) -> recorder, optional
+        Builds a measurement taken during play, such as
+        :class:`haml.monitors.EquilibriumRecorder`: a ``play`` callback with an ``every``
+        attribute and an ``arrays()`` method returning ``(B, ...)`` arrays, which end up
+        in :attr:`Results.records`.
     """
 
     name: str
@@ -74,6 +79,7 @@ class Setup:
     games_per_match: int = attrs.field(default=10, validator=_positive_int)
     seed: int | tuple = attrs.field(default=0)
     description: dict = attrs.field(factory=dict, eq=False)
+    recorder: Callable | None = attrs.field(default=None)
 
     @seed.validator
     def _check_seed(self, attribute, value):
@@ -105,6 +111,7 @@ class Results:
     config: dict = attrs.field(eq=False)
     outcomes: Outcomes = attrs.field(eq=False)
     wall_seconds: float = 0.0
+    records: dict = attrs.field(factory=dict, eq=False)
 
     @property
     def name(self) -> str:
@@ -121,7 +128,8 @@ class Results:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {"returns": self.outcomes.returns, "lengths": self.outcomes.lengths,
-                  "terminated": self.outcomes.terminated}
+                  "terminated": self.outcomes.terminated,
+                  **{f"record_{k}": v for k, v in self.records.items()}}
         _atomic_write(path.with_suffix(".npz"), lambda f: np.savez(f, **arrays))
         meta = {"schema_version": SCHEMA_VERSION, "config": self.config,
                 "wall_seconds": float(self.wall_seconds)}
@@ -139,7 +147,9 @@ class Results:
                              f"{SCHEMA_VERSION}")
         with np.load(path.with_suffix(".npz"), allow_pickle=False) as data:
             outcomes = Outcomes(data["returns"], data["lengths"], data["terminated"])
-        return cls(meta["config"], outcomes, meta["wall_seconds"])
+            records = {k[len("record_"):]: data[k] for k in data.files
+                       if k.startswith("record_")}
+        return cls(meta["config"], outcomes, meta["wall_seconds"], records)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -156,8 +166,12 @@ def _atomic_write(path: Path, write) -> None:
         raise
 
 
-def run_sessions(setup: Setup, start: int, stop: int, progress=False) -> Outcomes:
-    """Play sessions ``start .. stop-1`` of ``setup`` as one batch; each with its own stream."""
+def run_sessions(setup: Setup, start: int, stop: int, progress=False
+                 ) -> tuple[Outcomes, dict]:
+    """Play sessions ``start .. stop-1`` of ``setup`` as one batch, each with its own stream.
+
+    Returns the outcomes and the recorder's arrays (empty without a recorder).
+    """
     if not 0 <= start < stop <= setup.n_sessions:
         raise ValueError(f"sessions [{start}, {stop}) are not within [0, {setup.n_sessions})")
     seed = list(setup.seed) if isinstance(setup.seed, tuple) else setup.seed
@@ -166,7 +180,12 @@ def run_sessions(setup: Setup, start: int, stop: int, progress=False) -> Outcome
     game = setup.game()
     first: Player = setup.first(game, 0)
     second: Player = setup.second(game, 1)
-    return play(game, first, second, setup.n_games, rng, progress=progress)
+    if setup.recorder is None:
+        return play(game, first, second, setup.n_games, rng, progress=progress), {}
+    recorder = setup.recorder(game, stop - start, setup.n_games)
+    outcomes = play(game, first, second, setup.n_games, rng, progress=progress,
+                    callback=recorder, callback_every=recorder.every)
+    return outcomes, recorder.arrays()
 
 
 def run(setup: Setup, *, executor: Executor | None = None, sessions_per_task: int | None = None,
@@ -199,4 +218,6 @@ def run(setup: Setup, *, executor: Executor | None = None, sessions_per_task: in
     else:
         futures = [executor.submit(run_sessions, setup, a, b) for a, b in bounds]
         parts = [f.result() for f in futures]
-    return Results(setup.config(), Outcomes.concatenate(parts), time.perf_counter() - t0)
+    records = {key: np.concatenate([p[1][key] for p in parts]) for key in parts[0][1]}
+    return Results(setup.config(), Outcomes.concatenate(p[0] for p in parts),
+                   time.perf_counter() - t0, records)

@@ -182,7 +182,7 @@ def _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc, game
 
 def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
          n_sessions: int | None = None, reset_players: bool = True, progress=None,
-         ) -> Outcomes:
+         callback=None, callback_every: int = 1) -> Outcomes:
     """Play ``n_games`` games in every session of a batch; players learn as they go.
 
     Parameters
@@ -202,6 +202,13 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
         Call ``reset(B, rng)`` on both players first (False continues learning).
     progress : bool or None
         A progress bar (tqdm); None shows it only on a terminal.
+    callback : callable, optional
+        ``callback(first, second, sessions, games_done)`` whenever sessions (an int array)
+        have just completed a multiple of ``callback_every`` games (``games_done``, an
+        int array): to measure the players between matches, e.g.
+        :class:`haml.monitors.EquilibriumRecorder`. It draws no random numbers.
+    callback_every : int
+        Games between calls (e.g. the games of a match).
 
     Returns
     -------
@@ -231,6 +238,11 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     t_game = np.zeros(B, np.int64)
     acc = np.zeros(B)
     games = np.zeros(B, np.int64)
+    if isinstance(callback_every, bool) or not isinstance(callback_every, int | np.integer) \
+            or callback_every < 1:
+        raise ValueError(f"callback_every must be a positive int, got {callback_every!r}")
+    if callback is not None and not callable(callback):
+        raise TypeError(f"callback must be callable, got {callback!r}")
     bar = _progress_bar(progress, B * n_games, f"{_name(first)} vs {_name(second)}")
     done_before = 0
     step = 0
@@ -244,8 +256,13 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
         second.observe(Transition(states, o, a, -r, s2, terminal, truncated, active))
         fresh = game.reset(B, rng)
         states = states.copy()  # the transitions handed out keep their own arrays
+        before = games.copy() if callback is not None else None
         _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc, games,
                 out_ret, out_len, out_term)
+        if callback is not None:
+            due = np.flatnonzero((games != before) & (games % callback_every == 0))
+            if due.size:
+                callback(first, second, due, games[due])
         active = games < n_games
         step += 1
         if bar is not None and step % 256 == 0:

@@ -25,28 +25,34 @@ def _pyplot():
 
 
 def plot_learning_curves(curves: dict, path, *, title: str = "", level: float = 0.95,
-                         ylabel: str = "goal balance per match") -> Path:
+                         ylabel: str = "goal balance per match", x=None,
+                         log: bool = False) -> Path:
     """Write a PNG of per-match curves: ``curves[label] = (B, M)`` array (sessions, matches).
 
     Each curve is the mean over sessions; the band is the ``level`` confidence interval
-    of the mean (Student's t with B - 1 degrees of freedom).
+    of the mean (Student's t with B - 1 degrees of freedom). ``x`` gives the match of
+    each column (default 1..M); ``log`` uses a logarithmic y axis.
     """
     from scipy import stats
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, values in curves.items():
-        x = np.asarray(values, dtype=np.float64)
-        matches = np.arange(1, x.shape[1] + 1)
-        mean = x.mean(axis=0)
+        values = np.asarray(values, dtype=np.float64)
+        matches = np.arange(1, values.shape[1] + 1) if x is None else np.asarray(x)
+        keep = ~np.isnan(values).any(axis=0)
+        values, matches = values[:, keep], matches[keep]
+        mean = values.mean(axis=0)
         line, = ax.plot(matches, mean, label=label, lw=1)
-        if x.shape[0] > 1:
-            half = stats.t.ppf(0.5 + level / 2, x.shape[0] - 1) * x.std(axis=0, ddof=1) \
-                / np.sqrt(x.shape[0])
+        if values.shape[0] > 1:
+            half = stats.t.ppf(0.5 + level / 2, values.shape[0] - 1) \
+                * values.std(axis=0, ddof=1) / np.sqrt(values.shape[0])
             ax.fill_between(matches, mean - half, mean + half, color=line.get_color(),
                             alpha=0.25, lw=0)
     ax.set_xlabel("match")
     ax.set_ylabel(ylabel)
+    if log:
+        ax.set_yscale("log")
     ax.set_title(title)
     ax.legend()
     ax.grid(alpha=0.3)

@@ -31,7 +31,7 @@ def test_littman_soccer_runs_end_to_end_on_a_tiny_budget(tmp_path):
     assert summary["config"]["sessions"] == 3 and summary["config"]["seed"] == 5
     assert summary["wall_seconds"] > 0
     # same seed, same numbers
-    again = subprocess.run(cmd[:-1] + [str(tmp_path / "again")], capture_output=True,
+    again = subprocess.run([*cmd[:-1], str(tmp_path / "again")], capture_output=True,
                            text=True, cwd=tmp_path, check=True)
     second = json.loads((tmp_path / "again" / "summary.json").read_text())
     assert second["setups"] == summary["setups"]
@@ -56,4 +56,4 @@ def _python_blocks(path):
 def test_documentation_code_runs(page):
     namespace: dict = {}
     for block in _python_blocks(ROOT / "docs" / page):
-        exec(compile(block, f"docs/{page}", "exec"), namespace)  # noqa: S102
+        exec(compile(block, f"docs/{page}", "exec"), namespace)

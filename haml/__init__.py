@@ -21,7 +21,7 @@ from haml.learners import (
 )
 from haml.play import FixedPolicy, Outcomes, Player, UniformRandom, play
 from haml.schedules import Alternating, Constant, ExponentialDecay, Harmonic, Until
-from haml.solvers import MaxMin, SolverError, StageSolver
+from haml.solvers import LinearProgram, MaxMin, ScipyLinprog, Simplex, SolverError, StageSolver
 from haml.streams import SessionStreams, spawn_generators
 
 __version__ = "0.1.0"
@@ -42,12 +42,15 @@ __all__ = [
     "Harmonic",
     "Heuristic",
     "LearningHeuristic",
+    "LinearProgram",
     "MaxMin",
     "MinimaxLearner",
     "Outcomes",
     "Player",
     "Rules",
+    "ScipyLinprog",
     "SessionStreams",
+    "Simplex",
     "SolverError",
     "Spreading",
     "StageSolver",

@@ -40,7 +40,7 @@ from haml.exploration import EpsilonGreedy, Exploration
 from haml.game import BOTH, FIRST, SECOND, TabularGame, _check_sessions
 from haml.heuristic import Heuristic, Transition
 from haml.schedules import Constant, ExponentialDecay, Schedule, as_schedule, batch_values
-from haml.solvers import MaxMin, StageSolver
+from haml.solvers import MaxMin, Simplex, StageSolver
 
 __all__ = [
     "MinimaxLearner",
@@ -62,12 +62,7 @@ _CLOCKS = ("steps", "visits")
 
 def default_simultaneous_solver() -> StageSolver:
     """The fast exact solver of eq. 2 used in simultaneous states by default."""
-    from haml import solvers
-
-    for name in ("Simplex", "LinearProgram"):
-        if hasattr(solvers, name):
-            return getattr(solvers, name)()
-    raise ImportError("no exact LP solver in haml.solvers")  # pragma: no cover
+    return Simplex()
 
 
 @attrs.frozen
@@ -323,15 +318,17 @@ class MinimaxLearner:
         S = self.game.n_states
         A, O = self._view.n_actions
         low, high = (float(x) for x in self.q_init)
-        self.q = np.ascontiguousarray(low + (high - low) * rng.random((n, S * A * O))
-                                      ).reshape(n, S, A, O)
+        q = rng.random((n, S * A * O))  # the paper: 0 <= Q(s, a, o) <= 1
+        if (low, high) != (0.0, 1.0):
+            q *= high - low
+            q += low
+        self.q = q.reshape(n, S, A, O)
         self.v = np.zeros((n, S))
         self.pi = np.zeros((n, S, A))
         self.steps = np.zeros(n, np.int64)
         self.visits = (np.zeros((n, S, A, O), np.int64)
                        if self.learning_rate_clock == "visits" else None)
-        sess = np.repeat(np.arange(n), S)
-        self._refresh_flat(sess, np.tile(np.arange(S), n))
+        self._refresh_all()
         if self.trace_decay > 0:
             L = self._trace_capacity()
             self._traces = (np.zeros((n, L), np.int64), np.zeros((n, L), np.int64),
@@ -479,6 +476,14 @@ class MinimaxLearner:
         """Recompute ``V`` and ``pi`` of each session's state ``states[b]`` from Q."""
         value, strategy = self._solve(states, k.gather(self.q, states))
         k.scatter(self.v, self.pi, states, value, strategy)
+
+    def _refresh_all(self) -> None:
+        """V and pi of every state of every session (no copies: Q is contiguous)."""
+        n, S, A, O = self.q.shape
+        states = np.tile(np.arange(S), n)
+        value, strategy = self._solve(states, self.q.reshape(n * S, A, O))
+        self.v[:] = value.reshape(n, S)
+        self.pi[:] = strategy.reshape(n, S, A)
 
     def _refresh_flat(self, sessions, states) -> None:
         sessions = np.ascontiguousarray(sessions, np.int64)

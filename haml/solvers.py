@@ -130,6 +130,7 @@ def guaranteed_value(payoffs, strategy) -> np.ndarray:
 @numba.njit(cache=True)
 def _maxmin(m):
     n, A, O = m.shape
+    mf = m.reshape(n, A * O)  # a flat inner axis indexes faster in numba
     value = np.empty(n)
     strategy = np.zeros((n, A))
     bad = -1
@@ -138,8 +139,9 @@ def _maxmin(m):
         arg = 0
         for a in range(A):
             worst = np.inf
+            base = a * O
             for o in range(O):
-                x = m[i, a, o]
+                x = mf[i, base + o]
                 if not np.isfinite(x):
                     bad = i
                 if x < worst:

@@ -19,7 +19,8 @@ from haml.learners import (
     minimax_qs,
     minimax_sarsa,
 )
-from haml.play import FixedPolicy, Outcomes, Player, UniformRandom, play
+# ``play`` the function stays in haml.play: binding it here would hide the module
+from haml.play import FixedPolicy, Outcomes, Player, UniformRandom
 from haml.schedules import Alternating, Constant, ExponentialDecay, Harmonic, Until
 from haml.solvers import LinearProgram, MaxMin, ScipyLinprog, Simplex, SolverError, StageSolver
 from haml.streams import SessionStreams, spawn_generators
@@ -64,6 +65,5 @@ __all__ = [
     "minimax_q_lambda",
     "minimax_qs",
     "minimax_sarsa",
-    "play",
     "spawn_generators",
 ]

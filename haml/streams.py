@@ -74,8 +74,8 @@ class SessionStreams:
 
     def random(self, size) -> np.ndarray:
         """Uniforms in [0, 1) of shape ``size``; ``size[0]`` must be the number of sessions."""
-        if type(size) is tuple and len(size) == 1 and size[0] == self._n:
-            per_session = 1  # the hot path: one value per session
+        if type(size) is tuple and 1 <= len(size) <= 2 and size[0] == self._n:
+            per_session = 1 if len(size) == 1 else int(size[1])  # the hot paths
         else:
             if isinstance(size, int | np.integer):
                 size = (int(size),)

@@ -19,6 +19,7 @@ from haml.learners import (
     minimax_qs,
     minimax_sarsa,
 )
+
 # ``play`` the function stays in haml.play: binding it here would hide the module
 from haml.play import FixedPolicy, Outcomes, Player, UniformRandom
 from haml.schedules import Alternating, Constant, ExponentialDecay, Harmonic, Until

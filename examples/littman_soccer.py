@@ -103,7 +103,8 @@ def equilibrium_recorder(game, n_sessions, n_games, *, every_games):
 
 def setups(args) -> list[Setup]:
     """The four training setups of section 5, each with its own seed stream."""
-    game = functools.partial(soccer, moves=args.moves, goal_reward=GOAL_REWARD)
+    game = functools.partial(soccer, moves=args.moves, goal_reward=GOAL_REWARD,
+                             horizon=args.horizon)
     mmq = functools.partial(learner, heuristic=False)
     ha = functools.partial(learner, heuristic=True, q_source=args.heuristic_q)
     players = {
@@ -112,7 +113,7 @@ def setups(args) -> list[Setup]:
         "minimax_q_vs_minimax_q": (mmq, mmq),
         "hammq_vs_minimax_q": (ha, mmq),
     }
-    description = {"moves": args.moves, "alpha0": ALPHA0, "alpha_decay": ALPHA_DECAY,
+    description = {"moves": args.moves, "horizon": args.horizon, "alpha0": ALPHA0, "alpha_decay": ALPHA_DECAY,
                    "exploration": EXPLORATION, "discount": DISCOUNT, "eta": ETA, "xi": XI,
                    "goal_reward": GOAL_REWARD, "q_init": [0.0, 1.0],
                    "heuristic_q": args.heuristic_q}
@@ -174,6 +175,9 @@ def main(argv=None) -> dict:
                         default="alternating",
                         help="alternating: the paper's section 5; simultaneous: Littman 1994")
     parser.add_argument("--seed", type=int, default=0, help="root seed")
+    parser.add_argument("--horizon", type=int, default=50,
+                        help="steps after which a game is a draw (alternating: one step is "
+                             "one player's move; see docs/reproduction.md)")
     parser.add_argument("--equilibrium-every", type=int, default=0, metavar="M",
                         help="every M matches, record each learner's sup-norm distance of V "
                              "to V* and the exploitability of its greedy policy (0: off)")
@@ -185,7 +189,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--workers", type=int, default=min(4, os.cpu_count() or 1),
                         help="processes running setups in parallel (1: in this process)")
     args = parser.parse_args(argv)
-    for name in ("sessions", "matches", "games", "workers"):
+    for name in ("sessions", "matches", "games", "workers", "horizon"):
         if getattr(args, name) < 1:
             parser.error(f"--{name} must be at least 1, got {getattr(args, name)}")
     if not 0 <= args.equilibrium_every <= args.matches:
@@ -202,8 +206,9 @@ def main(argv=None) -> dict:
     stats = {name: match_stats(r.outcomes, args.games) for name, r in results.items()}
     summaries = {name: s.summary() for name, s in stats.items()}
     scale = args.matches * args.games / 5000
-    print(f"Littman's soccer ({args.moves} moves): {args.sessions} sessions x "
-          f"{args.matches} matches x {args.games} games, seed {args.seed}, {wall:.1f} s\n")
+    print(f"Littman's soccer ({args.moves} moves, horizon {args.horizon}, eq. 6 on the "
+          f"{args.heuristic_q} Q): {args.sessions} sessions x {args.matches} matches x "
+          f"{args.games} games, seed {args.seed}, {wall:.1f} s\n")
     print(table("Table 3: cumulative goals, learner x opponent", summaries,
                 "goals_for", "goals_against", PAPER_GOALS, scale))
     print()

@@ -65,3 +65,7 @@ class LearningHeuristic(Heuristic, Protocol):
     def observe(self, transition: Transition) -> None:
         """Update ``H_t`` from one step of the batch (Table 2)."""
         ...
+
+# A provider may also offer ``add_to(scores, states, xi) -> bool``: add ``xi * H`` to the
+# gathered ``scores (B, A, O)`` in place and return True, or return False to let the
+# learner call ``values``. It is a speed path only; ``values`` stays the definition.

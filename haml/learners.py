@@ -243,12 +243,14 @@ class MinimaxLearner:
     _pending: tuple | None = attrs.field(init=False, default=None, repr=False)
     _heuristic_learns: bool = attrs.field(init=False, default=False, repr=False)
     _xi_constant: bool = attrs.field(init=False, default=False, repr=False)
+    _heuristic_adds: bool = attrs.field(init=False, default=False, repr=False)
 
     def __attrs_post_init__(self):
         self._view = self.game.as_seen_by(self.player)
         self._role = np.ascontiguousarray(self._view.mover, dtype=np.int64)
         self._solver_list, self._solver_of_state = self._assign_solvers()
         self._heuristic_learns = hasattr(self.heuristic, "observe")
+        self._heuristic_adds = hasattr(self.heuristic, "add_to")
         self._xi_constant = isinstance(self.xi, Constant) and self.xi.value != 0
         if self.spreading is not None:
             if not isinstance(self.spreading, Spreading):
@@ -368,6 +370,8 @@ class MinimaxLearner:
         xi = batch_values(self.xi, self.steps, len(states))
         if not (self._xi_constant or xi.any()):
             return m, False
+        if self._heuristic_adds and self.heuristic.add_to(m, states, xi):
+            return m, True  # the provider added xi * H to the fresh gather in place
         h = np.ascontiguousarray(self.heuristic.values(states, m), dtype=np.float64)
         return k.add_scaled(m, h, xi), True
 

@@ -64,6 +64,19 @@ def _from_margins(policy, margins, states, A):
 
 
 @numba.njit(cache=True)
+def _add_from_margins(policy, margins, states, m, xi):
+    """``m[b] += xi[b] * H(s_b)`` in place, H from the stored margins (eq. 5 scores)."""
+    n, A, O = m.shape
+    mf = m.reshape(n, A * O)
+    for b in range(n):
+        sb = states[b]
+        a = policy[sb]
+        if a >= 0:
+            for o in range(O):
+                mf[b, a * O + o] += xi[b] * margins[b, sb, o]
+
+
+@numba.njit(cache=True)
 def _eq6(policy, states, m, eta):
     n, A, O = m.shape
     h = np.zeros((n, A, O))
@@ -164,6 +177,19 @@ class PolicyHeuristic:
                              f"got {q.shape}")
         if self.q_source == "initial":
             self._margins = _margins(self.policy, q, float(self.eta))
+
+    def add_to(self, scores, states, xi) -> bool:
+        """Add ``xi * H`` to ``scores (B, A, O)`` in place, when H does not depend on the
+        current Q (``q_source="initial"``); returns False (nothing done) otherwise.
+
+        An optional fast path a learner uses instead of :meth:`values`: it saves building
+        ``H`` as a dense array at every step.
+        """
+        if self.q_source != "initial" or self._margins is None \
+                or self._margins.shape[0] != len(states):
+            return False
+        _add_from_margins(self.policy, self._margins, states, scores, xi)
+        return True
 
     def values(self, states, q):
         """``H (B, A, O)`` of eq. 6 at ``states (B,)``; ``q (B, A, O)`` is the current Q there."""

@@ -464,3 +464,19 @@ def test_zero_sessions_and_use_before_reset():
         learner.reset(0, np.random.default_rng(0))
     with pytest.raises(ValueError, match="n_sessions"):
         SessionStreams.from_seed(0, 0)
+
+
+def test_policy_heuristic_fast_path_adds_what_values_gives():
+    rng = np.random.default_rng(4)
+    q0 = rng.random((3, 6, 4, 2))
+    h = PolicyHeuristic(np.array([0, -1, 3, 2, 1, 0]), 4, eta=0.5)
+    h.reset(q0)
+    states = np.array([0, 1, 2])
+    m = rng.normal(size=(3, 4, 2))
+    xi = np.array([1.0, 2.0, 0.5])
+    want = m + xi[:, None, None] * h.values(states, m)
+    got = m.copy()
+    assert h.add_to(got, states, xi)
+    np.testing.assert_allclose(got, want)
+    current = PolicyHeuristic(np.array([0, -1, 3, 2, 1, 0]), 4, q_source="current")
+    assert not current.add_to(m.copy(), states, xi)  # H depends on Q: no fast path

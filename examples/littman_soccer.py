@@ -113,8 +113,9 @@ def setups(args) -> list[Setup]:
         "minimax_q_vs_minimax_q": (mmq, mmq),
         "hammq_vs_minimax_q": (ha, mmq),
     }
-    description = {"moves": args.moves, "horizon": args.horizon, "alpha0": ALPHA0, "alpha_decay": ALPHA_DECAY,
-                   "exploration": EXPLORATION, "discount": DISCOUNT, "eta": ETA, "xi": XI,
+    description = {"moves": args.moves, "horizon": args.horizon, "alpha0": ALPHA0,
+                   "alpha_decay": ALPHA_DECAY, "exploration": EXPLORATION,
+                   "discount": DISCOUNT, "eta": ETA, "xi": XI,
                    "goal_reward": GOAL_REWARD, "q_init": [0.0, 1.0],
                    "heuristic_q": args.heuristic_q}
     recorder = None

@@ -282,7 +282,7 @@ def _equilibrium(results, args) -> dict:
                 "learner": np.nanmean(record[:, 0], axis=0).tolist(),
                 "opponent": (np.nanmean(record[:, 1], axis=0).tolist()
                              if "Minimax-Q" in opponent_label else None)}
-        plot_learning_curves(curves, args.out / f"figure{fig}.png", x=matches, log=True,
+        plot_learning_curves(curves, args.out / f"figure{fig}.png", x=matches,
                              ylabel=ylabel, title=f"Figure {fig}: {ylabel} ({args.moves})")
     print(f"\ndistance to equilibrium every {every} matches (figures 7-9), learner's side, "
           f"first -> last record:")

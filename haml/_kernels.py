@@ -12,6 +12,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from haml.exploration import _epsilon_greedy
+from haml.heuristic import add_policy_margins
+from haml.solvers import _maxmin, _simplex
+
 # Inner loops run over a flat (A * O) axis: numba indexes a 3-d view of a contiguous array
 # much faster than the 4-d one (measured: 2-4x on gathers at B = 30 and 1000).
 
@@ -286,3 +290,65 @@ def count_steps(steps, active):
     for b in range(steps.shape[0]):
         if active[b]:
             steps[b] += 1
+
+
+# -- fused steps for the built-in parts ---------------------------------------------------
+# One compiled call per act and per observe when the learner's parts are haml's own
+# (MaxMin or Simplex, epsilon-greedy, no heuristic or a one-action-per-state heuristic).
+# They chain the same kernels the generic path calls one by one from Python, so the
+# results are identical; only the Python overhead between the kernels goes (tests check
+# both paths agree). Solver codes: 0 MaxMin, 1 Simplex.
+
+
+@numba.njit(cache=True)
+def solve_batch(m, solver, tol, max_pivots):
+    """The built-in solvers on ``m (N, A, O)``: value, strategy, failure flags, and count."""
+    if solver == 0:
+        value, strategy, bad = _maxmin(m)
+        failed = np.zeros(m.shape[0], np.bool_)
+        if bad >= 0:
+            failed[bad] = True
+        return value, strategy, failed, int(bad >= 0)
+    value, strategy, status, n_failed = _simplex(m, tol, max_pivots)
+    return value, strategy, status != 0, n_failed
+
+
+@numba.njit(cache=True)
+def act_fused(q, pi, states, use_cached, policy, margins, xi, solver, tol, max_pivots,
+              epsilon, u):
+    """Eq. 5 and eq. 4 in one call: scores, their maximin strategy, epsilon-greedy.
+
+    Returns ``actions (B,)``, the scores and the number of failed solves (the caller then
+    re-solves with the solver object, which resolves or raises).
+    """
+    m = gather(q, states)
+    n_failed = 0
+    if use_cached:
+        strategy = gather_rows(pi, states)
+    else:
+        if policy.shape[0] > 0:
+            add_policy_margins(policy, margins, states, m, xi)
+        _, strategy, _, n_failed = solve_batch(m, solver, tol, max_pivots)
+    return _epsilon_greedy(strategy, epsilon, u), m, n_failed
+
+
+@numba.njit(cache=True)
+def observe_fused(q, v, pi, steps, role, s, a, o, r, s2, terminal, gamma, alpha, mask,
+                  solver, tol, max_pivots):
+    """Table 1 in one call: update Q, re-solve the updated states, store V and pi, count.
+
+    Rows whose solve failed are not stored; the caller re-solves them from the returned
+    matrices.
+    """
+    m = minimax_update_gather(q, v, role, s, a, o, r, s2, terminal, gamma, alpha, mask)
+    value, strategy, failed, n_failed = solve_batch(m, solver, tol, max_pivots)
+    A = pi.shape[2]
+    for b in range(s.shape[0]):
+        if not failed[b]:
+            sb = s[b]
+            v[b, sb] = value[b]
+            for j in range(A):
+                pi[b, sb, j] = strategy[b, j]
+        if mask[b]:
+            steps[b] += 1
+    return m, failed, n_failed

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 from typing import NamedTuple, Protocol, runtime_checkable
 
+import numba
 import numpy as np
 
-__all__ = ["Heuristic", "LearningHeuristic", "Transition"]
+__all__ = ["Heuristic", "LearningHeuristic", "Transition", "add_policy_margins"]
 
 
 class Transition(NamedTuple):
@@ -66,6 +67,28 @@ class LearningHeuristic(Heuristic, Protocol):
         """Update ``H_t`` from one step of the batch (Table 2)."""
         ...
 
-# A provider may also offer ``add_to(scores, states, xi) -> bool``: add ``xi * H`` to the
-# gathered ``scores (B, A, O)`` in place and return True, or return False to let the
-# learner call ``values``. It is a speed path only; ``values`` stays the definition.
+# Optional speed paths (``values`` stays the definition of H):
+# - ``add_to(scores, states, xi) -> bool``: add ``xi * H`` to the gathered scores
+#   ``(B, A, O)`` in place and return True, or return False to let the learner call
+#   ``values``;
+# - ``sparse_form() -> (policy (S,), margins (B, S, O)) or None``: H is fixed and suggests
+#   one action per state, ``H(s, a, o) = margins[b, s, o]`` if ``a = policy[s]`` else 0;
+#   a learner then folds it into its compiled action choice.
+
+
+@numba.njit(cache=True)
+def add_policy_margins(policy, margins, states, m, xi):
+    """``m[b, policy[s_b], :] += xi[b] * margins[b, s_b, :]`` in place, ``m (B, A, O)``.
+
+    Eq. 5's scores for any heuristic that suggests one action per state (eq. 6 among
+    them): ``H(s, a, o) = margins[b, s, o]`` if ``a = policy[s]``, else 0; ``policy[s] =
+    -1`` means no suggestion.
+    """
+    n, A, O = m.shape
+    mf = m.reshape(n, A * O)
+    for b in range(n):
+        sb = states[b]
+        a = policy[sb]
+        if a >= 0:
+            for o in range(O):
+                mf[b, a * O + o] += xi[b] * margins[b, sb, o]

@@ -36,8 +36,8 @@ import attrs
 import numpy as np
 
 from haml import _kernels as k
-from haml.exploration import EpsilonGreedy, Exploration
-from haml.game import BOTH, FIRST, SECOND, TabularGame, _check_sessions
+from haml.exploration import EpsilonGreedy, Exploration, Greedy, _epsilon_greedy
+from haml.game import BOTH, FIRST, SECOND, TabularGame, _check_sessions, _ids
 from haml.heuristic import Heuristic, Transition
 from haml.schedules import Constant, ExponentialDecay, Schedule, as_schedule, batch_values
 from haml.solvers import MaxMin, Simplex, StageSolver
@@ -56,6 +56,13 @@ __all__ = [
 PAPER_LEARNING_RATE = ExponentialDecay(1.0, 0.9999954)
 
 _ROLE_KEYS = {"own": FIRST, "opponent": SECOND, "both": BOTH}
+_ZERO = Constant(0.0)
+_NO_POLICY = np.zeros(0, np.int64)
+_NO_MARGINS = np.zeros((0, 0, 0))
+
+
+def _no_xi(n: int) -> np.ndarray:
+    return batch_values(_ZERO, None, n)
 _TARGETS = ("minimax_q", "sarsa")
 _CLOCKS = ("steps", "visits")
 
@@ -205,6 +212,11 @@ class MinimaxLearner:
         Q starts uniform in ``[low, high)`` (the paper: ``0 <= Q <= 1``).
     name : str
         A label for results and plots.
+    compiled : bool
+        Run act and observe as one compiled call each when every part is one of haml's
+        own (MaxMin or Simplex everywhere, EpsilonGreedy or Greedy, no heuristic or one
+        with a ``sparse_form``, the Minimax-Q target without traces or spreading). The
+        results are the same as the step-by-step path (tested); only the speed differs.
 
     Arrays after :meth:`reset` (own action first): ``q (B, S, A, O)``, ``v (B, S)``,
     ``pi (B, S, A)`` (maximin strategy of Q), ``steps (B,)``.
@@ -228,6 +240,7 @@ class MinimaxLearner:
     solvers: StageSolver | Mapping | None = attrs.field(default=None)
     q_init: tuple = attrs.field(default=(0.0, 1.0), validator=_check_q_init)
     name: str = attrs.field(default="")
+    compiled: bool = attrs.field(default=True, validator=attrs.validators.instance_of(bool))
 
     # per-session state, made by reset()
     q: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
@@ -244,6 +257,8 @@ class MinimaxLearner:
     _heuristic_learns: bool = attrs.field(init=False, default=False, repr=False)
     _xi_constant: bool = attrs.field(init=False, default=False, repr=False)
     _heuristic_adds: bool = attrs.field(init=False, default=False, repr=False)
+    _kernel_solver: tuple | None = attrs.field(init=False, default=None, repr=False)
+    _fused_observe: bool = attrs.field(init=False, default=False, repr=False)
 
     def __attrs_post_init__(self):
         self._view = self.game.as_seen_by(self.player)
@@ -252,6 +267,9 @@ class MinimaxLearner:
         self._heuristic_learns = hasattr(self.heuristic, "observe")
         self._heuristic_adds = hasattr(self.heuristic, "add_to")
         self._xi_constant = isinstance(self.xi, Constant) and self.xi.value != 0
+        self._kernel_solver = self._compiled_solver() if self.compiled else None
+        self._fused_observe = (self._kernel_solver is not None and self.target == "minimax_q"
+                               and self.trace_decay == 0 and self.spreading is None)
         if self.spreading is not None:
             if not isinstance(self.spreading, Spreading):
                 raise TypeError(f"spreading must be a Spreading, got {self.spreading!r}")
@@ -270,6 +288,29 @@ class MinimaxLearner:
         if self.heuristic is None:
             return base
         return "HAMMQ" if base == "Minimax-Q" else "HA-" + base
+
+    def _compiled_solver(self):
+        """``(code, tol, max_pivots)`` of the single built-in solver, or None."""
+        if len(self._solver_list) != 1:
+            return None
+        solver = self._solver_list[0]
+        if type(solver) is MaxMin:
+            return (0, 0.0, 0)
+        if type(solver) is Simplex:
+            return (1, float(solver.tol), int(solver.max_pivots))
+        return None
+
+    @property
+    def uses_compiled_path(self) -> bool:
+        """Whether act runs as one compiled call (see ``compiled``) with the current parts."""
+        if self._kernel_solver is None or type(self.exploration) not in (EpsilonGreedy,
+                                                                        Greedy):
+            return False
+        return self.heuristic is None or self._sparse_heuristic() is not None
+
+    def _sparse_heuristic(self):
+        form = getattr(self.heuristic, "sparse_form", None)
+        return None if form is None else form()
 
     def _assign_solvers(self):
         chosen = self.solvers
@@ -378,7 +419,12 @@ class MinimaxLearner:
     def act(self, states, rng) -> np.ndarray:
         """Eq. 5: the actions ``(B,)`` of the sessions in ``states (B,)``."""
         self._check_reset()
-        states = np.asarray(states, np.int64)
+        states = _ids(states)
+        if self._kernel_solver is not None and type(self.exploration) in (EpsilonGreedy,
+                                                                         Greedy):
+            sparse = None if self.heuristic is None else self._sparse_heuristic()
+            if self.heuristic is None or sparse is not None:
+                return self._act_compiled(states, sparse, rng)
         if self.heuristic is None and not getattr(self.exploration, "uses_scores", True):
             # the maximin strategy of Q is kept up to date by every update
             return self.exploration.choose(None, k.gather_rows(self.pi, states), self.steps,
@@ -389,6 +435,26 @@ class MinimaxLearner:
         else:
             strategy = k.gather_rows(self.pi, states)
         return self.exploration.choose(scores, strategy, self.steps, rng)
+
+    def _act_compiled(self, states, sparse, rng):
+        """The same choice as the step-by-step path, in one compiled call."""
+        n = len(states)
+        eps_schedule = getattr(self.exploration, "epsilon", _ZERO)
+        epsilon = batch_values(eps_schedule, self.steps, n)
+        if sparse is None:
+            policy, margins, xi, cached = _NO_POLICY, _NO_MARGINS, _no_xi(n), True
+        else:
+            policy, margins = sparse
+            xi = batch_values(self.xi, self.steps, n)
+            cached = not (self._xi_constant or xi.any())
+        u = rng.random((n, 2))  # what EpsilonGreedy.choose and Greedy.choose draw
+        code, tol, pivots = self._kernel_solver
+        actions, scores, n_failed = k.act_fused(self.q, self.pi, states, cached, policy,
+                                                margins, xi, code, tol, pivots, epsilon, u)
+        if n_failed:  # let the solver object resolve (or raise on) what failed
+            _, strategy = self._solve(states, scores)
+            actions = _epsilon_greedy(strategy, epsilon, u)
+        return actions
 
     def _solve(self, states, matrices):
         if len(self._solver_list) == 1:
@@ -408,6 +474,19 @@ class MinimaxLearner:
         self._check_reset()
         if self._heuristic_learns:
             self.heuristic.observe(transition)  # Table 2: update H_t, then Q
+        if self._fused_observe:
+            tr = transition  # Table 1, V and pi of the updated states, in one call
+            alpha = self._rates(tr.states, tr.actions, tr.other_actions, tr.active)
+            code, tol, pivots = self._kernel_solver
+            m, failed, n_failed = k.observe_fused(
+                self.q, self.v, self.pi, self.steps, self._role, tr.states, tr.actions,
+                tr.other_actions, tr.rewards, tr.next_states, tr.terminal, self.discount,
+                alpha, tr.active, code, tol, pivots)
+            if n_failed:
+                rows = np.flatnonzero(failed)
+                value, strategy = self._solve(tr.states[rows], m[rows])
+                k.scatter(self.v, self.pi, tr.states[rows], value, strategy)
+            return
         if self.target == "sarsa":
             self._observe_sarsa(transition)
         elif self._traces is None and self.spreading is None:

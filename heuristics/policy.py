@@ -27,6 +27,8 @@ import attrs
 import numba
 import numpy as np
 
+from haml.heuristic import add_policy_margins
+
 __all__ = ["PolicyHeuristic"]
 
 
@@ -61,19 +63,6 @@ def _from_margins(policy, margins, states, A):
             for o in range(O):
                 h[b, a * O + o] = margins[b, sb, o]
     return h.reshape(n, A, O)
-
-
-@numba.njit(cache=True)
-def _add_from_margins(policy, margins, states, m, xi):
-    """``m[b] += xi[b] * H(s_b)`` in place, H from the stored margins (eq. 5 scores)."""
-    n, A, O = m.shape
-    mf = m.reshape(n, A * O)
-    for b in range(n):
-        sb = states[b]
-        a = policy[sb]
-        if a >= 0:
-            for o in range(O):
-                mf[b, a * O + o] += xi[b] * margins[b, sb, o]
 
 
 @numba.njit(cache=True)
@@ -188,8 +177,18 @@ class PolicyHeuristic:
         if self.q_source != "initial" or self._margins is None \
                 or self._margins.shape[0] != len(states):
             return False
-        _add_from_margins(self.policy, self._margins, states, scores, xi)
+        add_policy_margins(self.policy, self._margins, states, scores, xi)
         return True
+
+    def sparse_form(self):
+        """``(policy (S,), margins (B, S, O))`` with ``H(s, a, o) = margins[b, s, o]`` if
+        ``a = policy[s]`` else 0, when H is fixed (``q_source="initial"``); else None.
+
+        Lets a learner fold H into its compiled action choice.
+        """
+        if self.q_source != "initial" or self._margins is None:
+            return None
+        return self.policy, self._margins
 
     def values(self, states, q):
         """``H (B, A, O)`` of eq. 6 at ``states (B,)``; ``q (B, A, O)`` is the current Q there."""

@@ -1,10 +1,18 @@
 """Compiled kernels of the learner skeleton: gathers, scatters and Q updates on batches.
 
-Kernels trust their inputs (validation happens at the public boundary). ``q`` is
-``(B, S, A, O)`` from the learner's own side; ``role`` is ``(S,)`` with 0 = the learner
-moves alone, 1 = the opponent moves alone, 2 = both move. In a single-mover state the
-rules ignore the other player's action, so one experience updates the whole slice of
-that action: ``q[b, s, a, :]`` (role 0) or ``q[b, s, :, o]`` (role 1).
+Kernels trust their inputs (validation happens at the public boundary).
+
+A learner keeps everything it knows about a state side by side, in one table
+``t (B, S, W)`` with ``W >= A*O + 1 + A`` (padded to whole cache lines):
+``t[b, s, :A*O]`` is ``Q(s, ., .)`` flattened (``a * O + o``), ``t[b, s, A*O]`` is
+``V(s)`` and ``t[b, s, A*O + 1 : A*O + 1 + A]`` is ``pi(s)``. One
+step touches one state per session: with the three together it costs one trip to memory
+instead of three (measured: the batch of 1000 sessions is bound by those trips).
+
+``role`` is ``(S,)`` with 0 = the learner moves alone, 1 = the opponent moves alone,
+2 = both move. In a single-mover state the rules ignore the other player's action, so
+one experience updates the whole slice of that action: ``Q[b, s, a, :]`` (role 0) or
+``Q[b, s, :, o]`` (role 1).
 """
 
 from __future__ import annotations
@@ -16,37 +24,30 @@ from haml.exploration import _epsilon_greedy
 from haml.heuristic import add_policy_margins
 from haml.solvers import _maxmin, _simplex
 
-# Inner loops run over a flat (A * O) axis: numba indexes a 3-d view of a contiguous array
-# much faster than the 4-d one (measured: 2-4x on gathers at B = 30 and 1000).
-
 
 @numba.njit(cache=True)
-def gather(q, s):
-    """``m[b] = q[b, s[b]]``: ``(B, A, O)``."""
+def gather(t, A, O, s):
+    """``m[b] = Q[b, s[b]]``: ``(B, A, O)``."""
     n = s.shape[0]
-    A, O = q.shape[2], q.shape[3]
     c = A * O
-    qf = q.reshape(q.shape[0], q.shape[1], c)
     m = np.empty((n, c))
     for b in range(n):
         sb = s[b]
         for i in range(c):
-            m[b, i] = qf[b, sb, i]
+            m[b, i] = t[b, sb, i]
     return m.reshape(n, A, O)
 
 
 @numba.njit(cache=True)
-def gather_flat(q, sess, s):
-    """``m[i] = q[sess[i], s[i]]`` for flat index lists: ``(N, A, O)``."""
+def gather_flat(t, A, O, sess, s):
+    """``m[i] = Q[sess[i], s[i]]`` for flat index lists: ``(N, A, O)``."""
     n = s.shape[0]
-    A, O = q.shape[2], q.shape[3]
     c = A * O
-    qf = q.reshape(q.shape[0], q.shape[1], c)
     m = np.empty((n, c))
     for i in range(n):
         bi, si = sess[i], s[i]
         for j in range(c):
-            m[i, j] = qf[bi, si, j]
+            m[i, j] = t[bi, si, j]
     return m.reshape(n, A, O)
 
 
@@ -66,138 +67,124 @@ def add_scaled(m, h, xi):
 
 
 @numba.njit(cache=True)
-def gather_rows(pi, s):
+def gather_rows(t, A, O, s):
     """``out[b] = pi[b, s[b]]``: ``(B, A)``."""
     n = s.shape[0]
-    A = pi.shape[2]
+    off = A * O + 1
     out = np.empty((n, A))
     for b in range(n):
         sb = s[b]
         for i in range(A):
-            out[b, i] = pi[b, sb, i]
+            out[b, i] = t[b, sb, off + i]
     return out
 
 
 @numba.njit(cache=True)
-def scatter_flat(v, pi, sess, s, value, strategy):
-    """``v[sess[i], s[i]] = value[i]``; ``pi[sess[i], s[i]] = strategy[i]``."""
-    A = pi.shape[2]
+def scatter_flat(t, A, O, sess, s, value, strategy):
+    """``V[sess[i], s[i]] = value[i]``; ``pi[sess[i], s[i]] = strategy[i]``."""
+    c = A * O
     for i in range(s.shape[0]):
         bi, si = sess[i], s[i]
-        v[bi, si] = value[i]
+        t[bi, si, c] = value[i]
         for j in range(A):
-            pi[bi, si, j] = strategy[i, j]
+            t[bi, si, c + 1 + j] = strategy[i, j]
 
 
 @numba.njit(cache=True)
-def scatter(v, pi, s, value, strategy):
-    """``v[b, s[b]] = value[b]``; ``pi[b, s[b]] = strategy[b]``."""
-    A = pi.shape[2]
+def scatter(t, A, O, s, value, strategy):
+    """``V[b, s[b]] = value[b]``; ``pi[b, s[b]] = strategy[b]``."""
+    c = A * O
     for b in range(s.shape[0]):
         sb = s[b]
-        v[b, sb] = value[b]
+        t[b, sb, c] = value[b]
         for j in range(A):
-            pi[b, sb, j] = strategy[b, j]
+            t[b, sb, c + 1 + j] = strategy[b, j]
 
 
 @numba.njit(cache=True, inline="always")
-def _minimax_target_one(v, b, r, s2, terminal, gamma):
-    return r if terminal else r + gamma * v[b, s2]
+def _minimax_target_one(t, c, b, r, s2, terminal, gamma):
+    return r if terminal else r + gamma * t[b, s2, c]
 
 
 @numba.njit(cache=True)
-def minimax_target(v, r, s2, terminal, gamma):
+def minimax_target(t, A, O, r, s2, terminal, gamma):
     """``r + gamma * V(s')``, or ``r`` when terminal (Table 1)."""
     n = r.shape[0]
+    c = A * O
     out = np.empty(n)
     for b in range(n):
-        out[b] = _minimax_target_one(v, b, r[b], s2[b], terminal[b], gamma)
+        out[b] = _minimax_target_one(t, c, b, r[b], s2[b], terminal[b], gamma)
     return out
 
 
 @numba.njit(cache=True)
-def sarsa_target(q, r, s2, a2, o2, terminal, gamma):
+def sarsa_target(t, A, O, r, s2, a2, o2, terminal, gamma):
     """``r + gamma * Q(s', a', o')`` with the next actions actually chosen, or ``r``."""
     n = r.shape[0]
     out = np.empty(n)
     for b in range(n):
-        out[b] = r[b] if terminal[b] else r[b] + gamma * q[b, s2[b], a2[b], o2[b]]
+        out[b] = r[b] if terminal[b] else r[b] + gamma * t[b, s2[b], a2[b] * O + o2[b]]
     return out
 
 
 @numba.njit(cache=True, inline="always")
-def _slice_update(q, role, b, s, a, o, target, step):
-    """Move ``q[b, s, slice]`` toward ``target`` by ``step``; the slice follows the mover."""
+def _slice_update(t, A, O, role, b, s, a, o, target, step):
+    """Move ``Q[b, s, slice]`` toward ``target`` by ``step``; the slice follows the mover."""
     r = role[s]
-    A, O = q.shape[2], q.shape[3]
-    qf = q.reshape(q.shape[0], q.shape[1], A * O)
     if r == 0:
         base = a * O
         for j in range(O):
-            qf[b, s, base + j] += step * (target - qf[b, s, base + j])
+            t[b, s, base + j] += step * (target - t[b, s, base + j])
     elif r == 1:
         for i in range(A):
-            qf[b, s, i * O + o] += step * (target - qf[b, s, i * O + o])
+            t[b, s, i * O + o] += step * (target - t[b, s, i * O + o])
     else:
-        qf[b, s, a * O + o] += step * (target - qf[b, s, a * O + o])
+        t[b, s, a * O + o] += step * (target - t[b, s, a * O + o])
 
 
 @numba.njit(cache=True, inline="always")
-def _slice_add(q, role, b, s, a, o, amount):
+def _slice_add(t, A, O, role, b, s, a, o, amount):
     r = role[s]
-    A, O = q.shape[2], q.shape[3]
-    qf = q.reshape(q.shape[0], q.shape[1], A * O)
     if r == 0:
         for j in range(O):
-            qf[b, s, a * O + j] += amount
+            t[b, s, a * O + j] += amount
     elif r == 1:
         for i in range(A):
-            qf[b, s, i * O + o] += amount
+            t[b, s, i * O + o] += amount
     else:
-        qf[b, s, a * O + o] += amount
+        t[b, s, a * O + o] += amount
 
 
 @numba.njit(cache=True)
-def update(q, role, s, a, o, target, alpha, mask):
-    """``Q(s, a, o) += alpha (target - Q(s, a, o))`` for the masked sessions (Table 1)."""
-    for b in range(s.shape[0]):
-        if mask[b]:
-            _slice_update(q, role, b, s[b], a[b], o[b], target[b], alpha[b])
-
-
-@numba.njit(cache=True)
-def update_gather(q, role, s, a, o, target, alpha, mask):
-    """:func:`update`, then return the updated ``q[b, s[b]]`` as ``(B, A, O)``."""
+def update_gather(t, A, O, role, s, a, o, target, alpha, mask):
+    """``Q(s, a, o) += alpha (target - Q(s, a, o))`` for the masked sessions (Table 1),
+    then the updated ``Q[b, s[b]]`` as ``(B, A, O)``."""
     n = s.shape[0]
-    A, O = q.shape[2], q.shape[3]
     c = A * O
-    qf = q.reshape(q.shape[0], q.shape[1], c)
     m = np.empty((n, c))
     for b in range(n):
         sb = s[b]
         if mask[b]:
-            _slice_update(q, role, b, sb, a[b], o[b], target[b], alpha[b])
+            _slice_update(t, A, O, role, b, sb, a[b], o[b], target[b], alpha[b])
         for i in range(c):
-            m[b, i] = qf[b, sb, i]
+            m[b, i] = t[b, sb, i]
     return m.reshape(n, A, O)
 
 
 @numba.njit(cache=True)
-def minimax_update_gather(q, v, role, s, a, o, r, s2, terminal, gamma, alpha, mask):
+def minimax_update_gather(t, A, O, role, s, a, o, r, s2, terminal, gamma, alpha, mask):
     """Table 1 in one pass: ``Q(s, a, o) += alpha (r + gamma V(s') - Q(s, a, o))`` (no
-    bootstrap when terminal), then the updated ``q[b, s[b]]`` as ``(B, A, O)``."""
+    bootstrap when terminal), then the updated ``Q[b, s[b]]`` as ``(B, A, O)``."""
     n = s.shape[0]
-    A, O = q.shape[2], q.shape[3]
     c = A * O
-    qf = q.reshape(q.shape[0], q.shape[1], c)
     m = np.empty((n, c))
     for b in range(n):
         sb = s[b]
         if mask[b]:
-            target = _minimax_target_one(v, b, r[b], s2[b], terminal[b], gamma)
-            _slice_update(q, role, b, sb, a[b], o[b], target, alpha[b])
+            target = _minimax_target_one(t, c, b, r[b], s2[b], terminal[b], gamma)
+            _slice_update(t, A, O, role, b, sb, a[b], o[b], target, alpha[b])
         for i in range(c):
-            m[b, i] = qf[b, sb, i]
+            m[b, i] = t[b, sb, i]
     return m.reshape(n, A, O)
 
 
@@ -222,7 +209,7 @@ def visit_counts(visits, role, s, a, o, mask):
 
 
 @numba.njit(cache=True)
-def spread_update(q, role, indices, weights, s, a, o, target, alpha, mask):
+def spread_update(t, A, O, role, indices, weights, s, a, o, target, alpha, mask):
     """Minimax-QS spreading [Ribeiro et al. 2002]: the experience at ``s`` also updates
     every similar state ``indices[s, k]`` with rate ``alpha * weights[s, k]``, "as if the
     real experience actually was <s~, a, s', r>". Returns the touched states ``(B, K)``
@@ -236,15 +223,15 @@ def spread_update(q, role, indices, weights, s, a, o, target, alpha, mask):
         for k in range(K):
             w = weights[s[b], k]
             if w > 0.0:
-                t = indices[s[b], k]
-                _slice_update(q, role, b, t, a[b], o[b], target[b], alpha[b] * w)
-                touched[b, k] = t
+                other = indices[s[b], k]
+                _slice_update(t, A, O, role, b, other, a[b], o[b], target[b], alpha[b] * w)
+                touched[b, k] = other
     return touched
 
 
 @numba.njit(cache=True)
-def trace_update(q, role, tr_s, tr_a, tr_o, tr_w, tr_n, s, a, o, target, alpha, decay,
-                 mask, ended):
+def trace_update(t, A, O, role, tr_s, tr_a, tr_o, tr_w, tr_n, s, a, o, target, alpha,
+                 decay, mask, ended):
     """Minimax-Q(lambda) [Banerjee et al. 2001] with accumulating traces.
 
     The TD error of the visited pair, ``delta = target - Q(s, a, o)``, is added with
@@ -259,11 +246,11 @@ def trace_update(q, role, tr_s, tr_a, tr_o, tr_w, tr_n, s, a, o, target, alpha, 
     for b in range(n):
         if not mask[b]:
             continue
-        delta = target[b] - q[b, s[b], a[b], o[b]]
+        delta = target[b] - t[b, s[b], a[b] * O + o[b]]
         m = tr_n[b]
         for k in range(m):
             tr_w[b, k] *= decay
-            _slice_add(q, role, b, tr_s[b, k], tr_a[b, k], tr_o[b, k],
+            _slice_add(t, A, O, role, b, tr_s[b, k], tr_a[b, k], tr_o[b, k],
                        alpha[b] * delta * tr_w[b, k])
             touched[b, k] = tr_s[b, k]
         if ended[b]:
@@ -314,17 +301,17 @@ def solve_batch(m, solver, tol, max_pivots):
 
 
 @numba.njit(cache=True)
-def act_fused(q, pi, states, use_cached, policy, margins, xi, solver, tol, max_pivots,
+def act_fused(t, A, O, states, use_cached, policy, margins, xi, solver, tol, max_pivots,
               epsilon, u):
     """Eq. 5 and eq. 4 in one call: scores, their maximin strategy, epsilon-greedy.
 
     Returns ``actions (B,)``, the scores and the number of failed solves (the caller then
     re-solves with the solver object, which resolves or raises).
     """
-    m = gather(q, states)
+    m = gather(t, A, O, states)
     n_failed = 0
     if use_cached:
-        strategy = gather_rows(pi, states)
+        strategy = gather_rows(t, A, O, states)
     else:
         if policy.shape[0] > 0:
             add_policy_margins(policy, margins, states, m, xi)
@@ -333,22 +320,22 @@ def act_fused(q, pi, states, use_cached, policy, margins, xi, solver, tol, max_p
 
 
 @numba.njit(cache=True)
-def observe_fused(q, v, pi, steps, role, s, a, o, r, s2, terminal, gamma, alpha, mask,
+def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, alpha, mask,
                   solver, tol, max_pivots):
     """Table 1 in one call: update Q, re-solve the updated states, store V and pi, count.
 
     Rows whose solve failed are not stored; the caller re-solves them from the returned
     matrices.
     """
-    m = minimax_update_gather(q, v, role, s, a, o, r, s2, terminal, gamma, alpha, mask)
+    m = minimax_update_gather(t, A, O, role, s, a, o, r, s2, terminal, gamma, alpha, mask)
     value, strategy, failed, n_failed = solve_batch(m, solver, tol, max_pivots)
-    A = pi.shape[2]
+    c = A * O
     for b in range(s.shape[0]):
         if not failed[b]:
             sb = s[b]
-            v[b, sb] = value[b]
+            t[b, sb, c] = value[b]
             for j in range(A):
-                pi[b, sb, j] = strategy[b, j]
+                t[b, sb, c + 1 + j] = strategy[b, j]
         if mask[b]:
             steps[b] += 1
     return m, failed, n_failed

@@ -243,9 +243,7 @@ class MinimaxLearner:
     compiled: bool = attrs.field(default=True, validator=attrs.validators.instance_of(bool))
 
     # per-session state, made by reset()
-    q: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
-    v: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
-    pi: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
+    table: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     steps: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     visits: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     _view: TabularGame = attrs.field(init=False, repr=False)
@@ -353,7 +351,7 @@ class MinimaxLearner:
     def n_sessions(self) -> int:
         """``B``, the number of sessions since the last :meth:`reset`."""
         self._check_reset()
-        return self.q.shape[0]
+        return self.table.shape[0]
 
     def reset(self, n_sessions: int, rng) -> None:
         """Start ``n_sessions`` sessions: Q uniform in ``q_init`` from ``rng``, V = val(Q)."""
@@ -365,9 +363,11 @@ class MinimaxLearner:
         if (low, high) != (0.0, 1.0):
             q *= high - low
             q += low
-        self.q = q.reshape(n, S, A, O)
-        self.v = np.zeros((n, S))
-        self.pi = np.zeros((n, S, A))
+        # Q, V and pi of a state side by side (haml/_kernels.py): one memory trip a step;
+        # rows padded to whole 64-byte cache lines
+        width = -(-(A * O + 1 + A) // 8) * 8
+        self.table = np.zeros((n, S, width))
+        self.table[:, :, :A * O] = q.reshape(n, S, A * O)
         self.steps = np.zeros(n, np.int64)
         self.visits = (np.zeros((n, S, A, O), np.int64)
                        if self.learning_rate_clock == "visits" else None)
@@ -395,7 +395,7 @@ class MinimaxLearner:
         return max(1, cap)
 
     def _check_reset(self):
-        if self.q is None:
+        if self.table is None:
             raise RuntimeError(f"{self.name}: call reset(n_sessions, rng) before using it")
 
     # -- acting --------------------------------------------------------------------
@@ -405,7 +405,7 @@ class MinimaxLearner:
         return self._scores(np.asarray(states, np.int64))[0]
 
     def _scores(self, states):
-        m = k.gather(self.q, states)
+        m = k.gather(self.table, *self._shape, states)
         if self.heuristic is None:
             return m, False
         xi = batch_values(self.xi, self.steps, len(states))
@@ -427,13 +427,13 @@ class MinimaxLearner:
                 return self._act_compiled(states, sparse, rng)
         if self.heuristic is None and not getattr(self.exploration, "uses_scores", True):
             # the maximin strategy of Q is kept up to date by every update
-            return self.exploration.choose(None, k.gather_rows(self.pi, states), self.steps,
-                                           rng)
+            strategy = k.gather_rows(self.table, *self._shape, states)
+            return self.exploration.choose(None, strategy, self.steps, rng)
         scores, heuristic_used = self._scores(states)
         if heuristic_used:
             _, strategy = self._solve(states, scores)
         else:
-            strategy = k.gather_rows(self.pi, states)
+            strategy = k.gather_rows(self.table, *self._shape, states)
         return self.exploration.choose(scores, strategy, self.steps, rng)
 
     def _act_compiled(self, states, sparse, rng):
@@ -449,8 +449,9 @@ class MinimaxLearner:
             cached = not (self._xi_constant or xi.any())
         u = rng.random((n, 2))  # what EpsilonGreedy.choose and Greedy.choose draw
         code, tol, pivots = self._kernel_solver
-        actions, scores, n_failed = k.act_fused(self.q, self.pi, states, cached, policy,
-                                                margins, xi, code, tol, pivots, epsilon, u)
+        actions, scores, n_failed = k.act_fused(self.table, *self._shape, states, cached,
+                                                policy, margins, xi, code, tol, pivots,
+                                                epsilon, u)
         if n_failed:  # let the solver object resolve (or raise on) what failed
             _, strategy = self._solve(states, scores)
             actions = _epsilon_greedy(strategy, epsilon, u)
@@ -479,28 +480,29 @@ class MinimaxLearner:
             alpha = self._rates(tr.states, tr.actions, tr.other_actions, tr.active)
             code, tol, pivots = self._kernel_solver
             m, failed, n_failed = k.observe_fused(
-                self.q, self.v, self.pi, self.steps, self._role, tr.states, tr.actions,
+                self.table, *self._shape, self.steps, self._role, tr.states, tr.actions,
                 tr.other_actions, tr.rewards, tr.next_states, tr.terminal, self.discount,
                 alpha, tr.active, code, tol, pivots)
             if n_failed:
                 rows = np.flatnonzero(failed)
                 value, strategy = self._solve(tr.states[rows], m[rows])
-                k.scatter(self.v, self.pi, tr.states[rows], value, strategy)
+                k.scatter(self.table, *self._shape, tr.states[rows], value, strategy)
             return
         if self.target == "sarsa":
             self._observe_sarsa(transition)
         elif self._traces is None and self.spreading is None:
             tr = transition  # Table 1 in one pass over the batch
             alpha = self._rates(tr.states, tr.actions, tr.other_actions, tr.active)
-            m = k.minimax_update_gather(self.q, self.v, self._role, tr.states, tr.actions,
+            m = k.minimax_update_gather(self.table, *self._shape, self._role, tr.states,
+                                        tr.actions,
                                         tr.other_actions, tr.rewards, tr.next_states,
                                         tr.terminal, self.discount, alpha, tr.active)
             value, strategy = self._solve(tr.states, m)
-            k.scatter(self.v, self.pi, tr.states, value, strategy)
+            k.scatter(self.table, *self._shape, tr.states, value, strategy)
         else:
             tr = transition
-            target = k.minimax_target(self.v, tr.rewards, tr.next_states, tr.terminal,
-                                      self.discount)
+            target = k.minimax_target(self.table, *self._shape, tr.rewards, tr.next_states,
+                                      tr.terminal, self.discount)
             self._apply(tr.states, tr.actions, tr.other_actions, target, tr.active,
                         tr.terminal | tr.truncated)
         k.count_steps(self.steps, transition.active)
@@ -518,17 +520,19 @@ class MinimaxLearner:
         touched = []
         if self._traces is not None:
             t_s, t_a, t_o, t_w, t_n = self._traces
-            touched.append(k.trace_update(self.q, self._role, t_s, t_a, t_o, t_w, t_n, s, a, o,
+            touched.append(k.trace_update(self.table, *self._shape, self._role, t_s, t_a, t_o,
+                                          t_w, t_n, s, a, o,
                                           target, alpha, self.discount * self.trace_decay,
                                           mask, ended))
         if self.spreading is not None:
-            touched.append(k.spread_update(self.q, self._role, self.spreading.indices,
+            touched.append(k.spread_update(self.table, *self._shape, self._role,
+                                           self.spreading.indices,
                                            self.spreading.weights, s, a, o, target, alpha,
                                            mask))
         # Table 1's update, then V and the policy of the updated states from the new Q
-        m = k.update_gather(self.q, self._role, s, a, o, target, alpha, mask)
+        m = k.update_gather(self.table, *self._shape, self._role, s, a, o, target, alpha, mask)
         value, strategy = self._solve(s, m)
-        k.scatter(self.v, self.pi, s, value, strategy)
+        k.scatter(self.table, *self._shape, s, value, strategy)
         for t in touched:
             sess, col = np.nonzero(t >= 0)
             if sess.size:
@@ -539,15 +543,16 @@ class MinimaxLearner:
         # 1. the previous step's update, now that the next actions are known
         due = p_valid & tr.active
         if due.any():
-            target = k.sarsa_target(self.q, p_r, p_s2, tr.actions, tr.other_actions,
+            target = k.sarsa_target(self.table, *self._shape, p_r, p_s2, tr.actions,
+                                    tr.other_actions,
                                     np.zeros_like(due), self.discount)
             self._apply(p_s, p_a, p_o, target, due, np.zeros_like(due))
         # 2. this step: at the end of a game update now, else wait for the next actions
         ended = tr.terminal | tr.truncated
         now = tr.active & ended
         if now.any():
-            target = k.minimax_target(self.v, tr.rewards, tr.next_states, tr.terminal,
-                                      self.discount)
+            target = k.minimax_target(self.table, *self._shape, tr.rewards, tr.next_states,
+                                      tr.terminal, self.discount)
             self._apply(tr.states, tr.actions, tr.other_actions, target, now, now)
         wait = tr.active & ~ended
         p_s[wait], p_a[wait], p_o[wait] = tr.states[wait], tr.actions[wait], \
@@ -557,22 +562,52 @@ class MinimaxLearner:
 
     def _refresh(self, states) -> None:
         """Recompute ``V`` and ``pi`` of each session's state ``states[b]`` from Q."""
-        value, strategy = self._solve(states, k.gather(self.q, states))
-        k.scatter(self.v, self.pi, states, value, strategy)
+        value, strategy = self._solve(states, k.gather(self.table, *self._shape, states))
+        k.scatter(self.table, *self._shape, states, value, strategy)
 
     def _refresh_all(self) -> None:
         """V and pi of every state of every session (no copies: Q is contiguous)."""
-        n, S, A, O = self.q.shape
+        n, S = self.table.shape[:2]
+        A, O = self._shape
         states = np.tile(np.arange(S), n)
-        value, strategy = self._solve(states, self.q.reshape(n * S, A, O))
+        q = np.ascontiguousarray(self.table[:, :, :A * O]).reshape(n * S, A, O)
+        value, strategy = self._solve(states, q)
         self.v[:] = value.reshape(n, S)
         self.pi[:] = strategy.reshape(n, S, A)
 
     def _refresh_flat(self, sessions, states) -> None:
         sessions = np.ascontiguousarray(sessions, np.int64)
         states = np.ascontiguousarray(states, np.int64)
-        value, strategy = self._solve(states, k.gather_flat(self.q, sessions, states))
-        k.scatter_flat(self.v, self.pi, sessions, states, value, strategy)
+        matrices = k.gather_flat(self.table, *self._shape, sessions, states)
+        value, strategy = self._solve(states, matrices)
+        k.scatter_flat(self.table, *self._shape, sessions, states, value, strategy)
+
+    # -- the learner's arrays: views into one table ----------------------------------
+    @property
+    def _shape(self) -> tuple[int, int]:
+        return self._view.n_actions
+
+    @property
+    def q(self) -> np.ndarray | None:
+        """``Q (B, S, A, O)``, own actions first (a view: writing to it changes Q)."""
+        if self.table is None:
+            return None
+        n, S = self.table.shape[:2]
+        A, O = self._shape
+        return self.table[:, :, :A * O].reshape(n, S, A, O)
+
+    @property
+    def v(self) -> np.ndarray | None:
+        """``V (B, S)``: the value of Q in every state (a view)."""
+        return None if self.table is None else self.table[:, :, self._shape[0] * self._shape[1]]
+
+    @property
+    def pi(self) -> np.ndarray | None:
+        """``pi (B, S, A)``: the maximin strategy of Q in every state (a view)."""
+        if self.table is None:
+            return None
+        A, O = self._shape
+        return self.table[:, :, A * O + 1:A * O + 1 + A]
 
     # -- read-outs -----------------------------------------------------------------
     def policy(self) -> np.ndarray:

@@ -480,3 +480,28 @@ def test_policy_heuristic_fast_path_adds_what_values_gives():
     np.testing.assert_allclose(got, want)
     current = PolicyHeuristic(np.array([0, -1, 3, 2, 1, 0]), 4, q_source="current")
     assert not current.add_to(m.copy(), states, xi)  # H depends on Q: no fast path
+
+
+@pytest.mark.parametrize("moves", ["alternating", "simultaneous"])
+@pytest.mark.parametrize("with_heuristic", [False, True])
+def test_compiled_path_gives_the_same_results_as_the_step_by_step_path(moves, with_heuristic):
+    g = soccer(moves=moves)
+    runs = []
+    for compiled in (True, False):
+        h = PolicyHeuristic.for_game(g, soccer_heuristic_policy(g, 0)) if with_heuristic \
+            else None
+        learner = MinimaxLearner(g, heuristic=h, compiled=compiled)
+        out = play(g, learner, UniformRandom(5), 30, SessionStreams.from_seed(5, 3))
+        assert learner.uses_compiled_path is compiled
+        runs.append((out.returns, learner.q.copy(), learner.v.copy(), learner.pi.copy()))
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_compiled_path_only_for_built_in_parts():
+    g = two_step()
+    assert minimax_q(g).uses_compiled_path
+    assert not minimax_q(g, exploration=Boltzmann(1.0)).uses_compiled_path
+    assert not minimax_q(g, solvers=CountingSolver(MaxMin())).uses_compiled_path
+    table = TableHeuristic(np.zeros((g.n_states, 3, 3)))
+    assert not hammq(g, table).uses_compiled_path

@@ -22,6 +22,7 @@ import numpy as np
 
 from haml.exploration import _epsilon_greedy
 from haml.heuristic import add_policy_margins
+from haml.schedules import exponential_rate
 from haml.solvers import _maxmin, _simplex
 
 
@@ -320,13 +321,20 @@ def act_fused(t, A, O, states, use_cached, policy, margins, xi, solver, tol, max
 
 
 @numba.njit(cache=True)
-def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, alpha, mask,
-                  solver, tol, max_pivots):
+def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, rate, r0, r1,
+                  alpha, mask, solver, tol, max_pivots):
     """Table 1 in one call: update Q, re-solve the updated states, store V and pi, count.
 
+    The learning rate is ``r0`` (``rate == 0``, constant), ``r0 * r1**steps`` (``rate ==
+    1``, exponential decay on the session's steps) or ``alpha (B,)`` (``rate == 2``).
     Rows whose solve failed are not stored; the caller re-solves them from the returned
     matrices.
     """
+    if rate != 2:
+        alpha = np.empty(s.shape[0])
+        log_r1 = np.log(r1)
+        for b in range(s.shape[0]):
+            alpha[b] = r0 if rate == 0 else exponential_rate(r0, log_r1, steps[b])
     m = minimax_update_gather(t, A, O, role, s, a, o, r, s2, terminal, gamma, alpha, mask)
     value, strategy, failed, n_failed = solve_batch(m, solver, tol, max_pivots)
     c = A * O

@@ -59,6 +59,7 @@ _ROLE_KEYS = {"own": FIRST, "opponent": SECOND, "both": BOTH}
 _ZERO = Constant(0.0)
 _NO_POLICY = np.zeros(0, np.int64)
 _NO_MARGINS = np.zeros((0, 0, 0))
+_NO_ALPHA = np.zeros(0)
 
 
 def _no_xi(n: int) -> np.ndarray:
@@ -257,6 +258,7 @@ class MinimaxLearner:
     _heuristic_adds: bool = attrs.field(init=False, default=False, repr=False)
     _kernel_solver: tuple | None = attrs.field(init=False, default=None, repr=False)
     _fused_observe: bool = attrs.field(init=False, default=False, repr=False)
+    _rate_code: tuple = attrs.field(init=False, default=(2, 0.0, 1.0), repr=False)
 
     def __attrs_post_init__(self):
         self._view = self.game.as_seen_by(self.player)
@@ -268,6 +270,11 @@ class MinimaxLearner:
         self._kernel_solver = self._compiled_solver() if self.compiled else None
         self._fused_observe = (self._kernel_solver is not None and self.target == "minimax_q"
                                and self.trace_decay == 0 and self.spreading is None)
+        rate = self.learning_rate
+        if self.learning_rate_clock == "steps" and type(rate) is Constant:
+            self._rate_code = (0, float(rate.value), 1.0)
+        elif self.learning_rate_clock == "steps" and type(rate) is ExponentialDecay:
+            self._rate_code = (1, float(rate.initial), float(rate.decay))
         if self.spreading is not None:
             if not isinstance(self.spreading, Spreading):
                 raise TypeError(f"spreading must be a Spreading, got {self.spreading!r}")
@@ -477,12 +484,14 @@ class MinimaxLearner:
             self.heuristic.observe(transition)  # Table 2: update H_t, then Q
         if self._fused_observe:
             tr = transition  # Table 1, V and pi of the updated states, in one call
-            alpha = self._rates(tr.states, tr.actions, tr.other_actions, tr.active)
+            rate, r0, r1 = self._rate_code
+            alpha = _NO_ALPHA if rate != 2 else self._rates(tr.states, tr.actions,
+                                                              tr.other_actions, tr.active)
             code, tol, pivots = self._kernel_solver
             m, failed, n_failed = k.observe_fused(
                 self.table, *self._shape, self.steps, self._role, tr.states, tr.actions,
                 tr.other_actions, tr.rewards, tr.next_states, tr.terminal, self.discount,
-                alpha, tr.active, code, tol, pivots)
+                rate, r0, r1, alpha, tr.active, code, tol, pivots)
             if n_failed:
                 rows = np.flatnonzero(failed)
                 value, strategy = self._solve(tr.states[rows], m[rows])

@@ -162,8 +162,11 @@ def _truncation(t_game, terminal, horizon):
 
 @numba.njit(cache=True)
 def _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc, games,
-            out_ret, out_len, out_term):
+            out_ret, out_len, out_term, n_games):
+    """Book the step, start new games where one ended, and return the sessions still due
+    to play (``active`` is updated in place)."""
     n = states.shape[0]
+    n_active = 0
     for b in range(n):
         acc[b] += r[b]
         if terminal[b] or truncated[b]:
@@ -178,6 +181,9 @@ def _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc, game
             states[b] = fresh[b]
         else:
             states[b] = s2[b]
+        active[b] = games[b] < n_games
+        n_active += active[b]
+    return n_active
 
 
 def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
@@ -246,8 +252,9 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     bar = _progress_bar(progress, B * n_games, f"{_name(first)} vs {_name(second)}")
     done_before = 0
     step = 0
-    active = games < n_games
-    while active.any():
+    active = np.ones(B, np.bool_)
+    n_active = B
+    while n_active:
         a = first.act(states, rng)
         o = second.act(states, rng)
         s2, r, terminal = game.step(states, a, o, rng)
@@ -255,15 +262,14 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
         first.observe(Transition(states, a, o, r, s2, terminal, truncated, active))
         second.observe(Transition(states, o, a, -r, s2, terminal, truncated, active))
         fresh = game.reset(B, rng)
-        states = states.copy()  # the transitions handed out keep their own arrays
+        states, active = states.copy(), active.copy()  # the transitions keep their own
         before = games.copy() if callback is not None else None
-        _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc, games,
-                out_ret, out_len, out_term)
+        n_active = _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc,
+                           games, out_ret, out_len, out_term, n_games)
         if callback is not None:
             due = np.flatnonzero((games != before) & (games % callback_every == 0))
             if due.size:
                 callback(first, second, due, games[due])
-        active = games < n_games
         step += 1
         if bar is not None and step % 256 == 0:
             done = int(games.sum())

@@ -130,12 +130,19 @@ class Alternating:
 _CONSTANT_ROWS: dict = {}
 
 
+@numba.njit(cache=True, inline="always")
+def exponential_rate(initial, log_decay, t):
+    """``initial * decay**t`` computed as ``initial * exp(t log decay)`` (compiled kernels
+    use this one formula, so every path gives the same bits)."""
+    return initial * np.exp(t * log_decay)
+
+
 @numba.njit(cache=True)
 def _exponential(initial, decay, t):
     out = np.empty(t.shape[0])
     log_decay = np.log(decay)
     for b in range(t.shape[0]):
-        out[b] = initial * np.exp(t[b] * log_decay)
+        out[b] = exponential_rate(initial, log_decay, t[b])
     return out
 
 

@@ -174,19 +174,13 @@ def update_gather(t, A, O, role, s, a, o, target, alpha, mask):
 
 @numba.njit(cache=True)
 def minimax_update_gather(t, A, O, role, s, a, o, r, s2, terminal, gamma, alpha, mask):
-    """Table 1 in one pass: ``Q(s, a, o) += alpha (r + gamma V(s') - Q(s, a, o))`` (no
-    bootstrap when terminal), then the updated ``Q[b, s[b]]`` as ``(B, A, O)``."""
-    n = s.shape[0]
-    c = A * O
-    m = np.empty((n, c))
-    for b in range(n):
-        sb = s[b]
-        if mask[b]:
-            target = _minimax_target_one(t, c, b, r[b], s2[b], terminal[b], gamma)
-            _slice_update(t, A, O, role, b, sb, a[b], o[b], target, alpha[b])
-        for i in range(c):
-            m[b, i] = t[b, sb, i]
-    return m.reshape(n, A, O)
+    """Table 1 in one compiled call: ``Q(s, a, o) += alpha (r + gamma V(s') - Q(s, a, o))``
+    (no bootstrap when terminal), then the updated ``Q[b, s[b]]`` as ``(B, A, O)``.
+
+    The targets are all read before any update, as in the step-by-step path.
+    """
+    target = minimax_target(t, A, O, r, s2, terminal, gamma)
+    return update_gather(t, A, O, role, s, a, o, target, alpha, mask)
 
 
 @numba.njit(cache=True)

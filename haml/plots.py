@@ -49,18 +49,9 @@ def plot_learning_curves(curves: dict, path, *, title: str = "", level: float = 
                 * values.std(axis=0, ddof=1) / np.sqrt(values.shape[0])
             ax.fill_between(matches, mean - half, mean + half, color=line.get_color(),
                             alpha=0.25, lw=0)
-    ax.set_xlabel("match")
-    ax.set_ylabel(ylabel)
     if log:
         ax.set_yscale("log")
-    ax.set_title(title)
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _finish(plt, fig, ax, path, title, ylabel)
 
 
 def plot_t_statistic(ttest, path, *, title: str = "", label: str = "t") -> Path:
@@ -74,8 +65,12 @@ def plot_t_statistic(ttest, path, *, title: str = "", label: str = "t") -> Path:
         ax.axhline(sign * ttest.critical, color="k", ls="--", lw=0.8,
                    label="5 % critical value" if sign == 1 else None)
     ax.axhline(0, color="grey", lw=0.5)
+    return _finish(plt, fig, ax, path, title, "Student's t")
+
+
+def _finish(plt, fig, ax, path, title, ylabel) -> Path:
     ax.set_xlabel("match")
-    ax.set_ylabel("Student's t")
+    ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.legend()
     ax.grid(alpha=0.3)

@@ -6,7 +6,7 @@ import pytest
 
 from haml.game import BOTH, FIRST, SECOND, GameDefinitionError, TabularGame, compile_game
 from haml.testing import ConformanceError, check_game, check_rules
-from tests.toys import Coin, Loop, TwoStep, two_step
+from tests.toys import Coin, FromFunction, Loop, TwoStep, two_step
 
 
 def test_two_step_compiles_to_hand_worked_arrays():
@@ -49,24 +49,7 @@ def test_horizon_is_kept_and_swapped_view_negates_and_transposes():
 
 
 def test_merging_equal_outcomes():
-    @attrs.frozen
-    class Split:
-        n_actions: tuple = (1, 1)
-        horizon: int | None = None
-
-        def initial_states(self):
-            return [(1.0, 0)]
-
-        def mover(self, s):
-            return BOTH
-
-        def transitions(self, s, a, o):
-            return [(0.5, 0, 1.0, True), (0.5, 0, 1.0, True)]
-
-        def render(self, s):
-            return "."
-
-    g = compile_game(Split())
+    g = compile_game(FromFunction(lambda s, a, o: [(0.5, 0, 1.0, True), (0.5, 0, 1.0, True)]))
     assert g.prob.shape[3] == 1 and g.prob[0, 0, 0, 0] == 1.0
 
 
@@ -116,25 +99,9 @@ def test_game_definition_error_is_a_value_error():
 
 
 def test_too_many_states_raise_instead_of_hanging():
-    @attrs.frozen
-    class Counter:
-        n_actions: tuple = (1, 1)
-        horizon: int | None = None
-
-        def initial_states(self):
-            return [(1.0, 0)]
-
-        def mover(self, s):
-            return BOTH
-
-        def transitions(self, s, a, o):
-            return [(1.0, s + 1, 0.0, False)]
-
-        def render(self, s):
-            return str(s)
-
+    counter = FromFunction(lambda s, a, o: [(1.0, s + 1, 0.0, False)])
     with pytest.raises(ValueError, match="max_states"):
-        compile_game(Counter(), max_states=100)
+        compile_game(counter, max_states=100)
 
 
 def test_tabular_game_validates_arrays():

@@ -79,6 +79,27 @@ class Coin:
         return str(state)
 
 
+@attrs.frozen
+class FromFunction:
+    """Rules from a function ``transitions(state, a, o)``; state 0 starts, both move."""
+
+    outcomes: object
+    n_actions: tuple = (1, 1)
+    horizon: int | None = None
+
+    def initial_states(self):
+        return [(1.0, 0)]
+
+    def mover(self, state):
+        return BOTH
+
+    def transitions(self, state, a, o):
+        return self.outcomes(state, a, o)
+
+    def render(self, state):
+        return str(state)
+
+
 def two_step():
     return compile_game(TwoStep())
 

@@ -7,6 +7,8 @@ over sessions (axis 0); the standard deviation is the sample one (``ddof=1``).
 
 from __future__ import annotations
 
+import warnings
+
 import attrs
 import numpy as np
 
@@ -136,7 +138,9 @@ def t_test(a, b, level: float = 0.05) -> TTest:
         raise ValueError(f"level must lie in (0, 1), got {level!r}")
     diff = a.mean(axis=0) - b.mean(axis=0)
     flat = (a.var(axis=0) == 0) & (b.var(axis=0) == 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"), warnings.catch_warnings():
+        # constant columns are handled below; scipy's precision warning is about them
+        warnings.simplefilter("ignore", RuntimeWarning)
         res = stats.ttest_ind(a, b, axis=0, equal_var=True)
         t = np.where(flat, np.where(diff == 0, 0.0, np.copysign(np.inf, diff)), res.statistic)
     p = np.where(flat, np.where(diff == 0, 1.0, 0.0), res.pvalue)

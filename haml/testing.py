@@ -14,7 +14,14 @@ import numpy as np
 
 from haml.game import BOTH, FIRST, SECOND, TabularGame, compile_game
 
-__all__ = ["ConformanceError", "check_game", "check_rules", "check_solver"]
+__all__ = [
+    "ConformanceError",
+    "check_game",
+    "check_heuristic",
+    "check_player",
+    "check_rules",
+    "check_solver",
+]
 
 
 class ConformanceError(AssertionError):
@@ -180,3 +187,92 @@ def _check_one(solver, m, atol):
     if not (maxmin - tol <= v[0] <= minmax + tol):
         raise ConformanceError(
             f"value {v[0]} outside [max-min {maxmin}, min-max {minmax}] for\n{m[0]}")
+
+
+def check_heuristic(heuristic, game: TabularGame, *, player: int = 0, n_sessions: int = 4,
+                    n_steps: int = 100, seed: int = 0) -> None:
+    """Check a heuristic provider on ``game``: shapes, finiteness, and its optional hooks.
+
+    ``values(states (B,), q (B, A, O))`` must return a finite ``(B, A, O)`` array, the same
+    for the same arguments, and must not write to ``q``. When the provider has
+    ``reset(q, rng)`` and ``observe(transition)``, they are called as a learner would.
+    """
+    from haml.heuristic import Transition
+
+    view = game.as_seen_by(player)
+    A, O = view.n_actions
+    rng = np.random.default_rng(seed)
+    q0 = rng.random((n_sessions, game.n_states, A, O))
+    if hasattr(heuristic, "reset"):
+        heuristic.reset(q0, rng)
+    states = game.reset(n_sessions, rng)
+    for _ in range(n_steps):
+        q = q0[np.arange(n_sessions), states]
+        before = q.copy()
+        h = np.asarray(heuristic.values(states, q))
+        if h.shape != (n_sessions, A, O):
+            raise ConformanceError(f"values returned shape {h.shape}, expected "
+                                   f"{(n_sessions, A, O)}")
+        if not np.all(np.isfinite(h)):
+            raise ConformanceError("values returned non-finite entries")
+        if not np.array_equal(q, before):
+            raise ConformanceError("values wrote to the Q it was given")
+        if not np.array_equal(np.asarray(heuristic.values(states, q)), h) and not hasattr(
+                heuristic, "observe"):
+            raise ConformanceError("values changed between two identical calls")
+        a = rng.integers(A, size=n_sessions)
+        o = rng.integers(O, size=n_sessions)
+        first, second = (a, o) if player == 0 else (o, a)
+        s2, r, done = game.step(states, first, second, rng)
+        if hasattr(heuristic, "observe"):
+            sign = 1.0 if player == 0 else -1.0
+            heuristic.observe(Transition(states, a, o, sign * r, s2, done,
+                                         np.zeros(n_sessions, bool), np.ones(n_sessions, bool)))
+        states = np.where(done, game.reset(n_sessions, rng), s2)
+
+
+def check_player(make_player, game: TabularGame, *, player: int = 0, n_sessions: int = 3,
+                 n_games: int = 3, seed: int = 0) -> None:
+    """Check a player (a learner or a fixed policy) built by ``make_player(game, player)``.
+
+    It must play whole games in a batch with actions in range, and give the same outcomes
+    for the same seed, alone or in a batch (each session has its own stream).
+    """
+    from haml.play import UniformRandom, play
+    from haml.streams import SessionStreams, spawn_generators
+
+    n_own = game.n_actions[player]
+
+    class Checked:
+        def __init__(self):
+            self.inner = make_player(game, player)
+
+        def reset(self, n, rng):
+            self.inner.reset(n, rng)
+
+        def act(self, states, rng):
+            a = np.asarray(self.inner.act(states, rng))
+            if a.shape != states.shape or a.dtype.kind not in "iu":
+                raise ConformanceError(f"act returned {a.shape} {a.dtype}, expected "
+                                       f"{states.shape} int")
+            if a.size and (a.min() < 0 or a.max() >= n_own):
+                raise ConformanceError(f"act returned actions outside [0, {n_own})")
+            return a
+
+        def observe(self, transition):
+            self.inner.observe(transition)
+
+    def run(rng, n):
+        me, other = Checked(), UniformRandom(game.n_actions[1 - player])
+        first, second = (me, other) if player == 0 else (other, me)
+        return play(game, first, second, n_games, rng, n_sessions=n)
+
+    batch = run(SessionStreams.from_seed(seed, n_sessions), n_sessions)
+    again = run(SessionStreams.from_seed(seed, n_sessions), n_sessions)
+    if not np.array_equal(batch.returns, again.returns):
+        raise ConformanceError("the same seed gave different outcomes")
+    alone = run(SessionStreams([spawn_generators(seed, n_sessions)[-1]]), 1)
+    if not (np.array_equal(alone.returns[0], batch.returns[-1])
+            and np.array_equal(alone.lengths[0], batch.lengths[-1])):
+        raise ConformanceError("a session played alone differs from the same session in a "
+                               "batch (draw randomness as rng.random((B, ...)) only)")

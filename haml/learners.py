@@ -393,13 +393,12 @@ class MinimaxLearner:
             self.heuristic.reset(self.q, rng)  # Table 2: initialise Q and H
 
     def _trace_capacity(self) -> int:
-        decay = self.discount * self.trace_decay
-        cap = self.game.horizon or 1000
-        if decay < 1.0:
-            # traces below 1e-12 change nothing a float64 Q can hold at this scale
-            cap = min(cap, math.ceil(math.log(1e-12) / math.log(decay)) + 1 if decay > 0
-                      else 1)
-        return max(1, cap)
+        decay = self.discount * self.trace_decay  # gamma * lambda, in (0, 1)
+        if decay == 0.0:
+            return 1
+        # a trace below 1e-12 of the current one changes nothing a float64 Q can hold
+        needed = math.ceil(math.log(1e-12) / math.log(decay)) + 1
+        return max(1, min(self.game.horizon or needed, needed))
 
     def _check_reset(self):
         if self.table is None:

@@ -43,7 +43,9 @@ def measure(n_sessions: int, moves: str, min_steps: int, seed: int = 0) -> dict:
     opponent = UniformRandom.for_game(game, 1)
     play(game, learner, opponent, 2, SessionStreams.from_seed(seed, n_sessions),
          progress=False)  # compile, or load numba's on-disk cache
-    n_games = max(2, int(np.ceil(min_steps / n_sessions / 30)))
+    # whole sessions of the paper's size (5000 games) where affordable; at least 150 games
+    # so that the learners' start-up (Q of every session) is a small part of the time
+    n_games = int(np.clip(min_steps // (n_sessions * 30), 150, 5000))
     rng = SessionStreams.from_seed(seed, n_sessions)
     t0 = time.perf_counter()
     outcomes = play(game, learner, opponent, n_games, rng, progress=False)
@@ -67,8 +69,9 @@ def main() -> None:
     parser.add_argument("--sessions", type=int, nargs="+", default=[1, 30, 1000])
     parser.add_argument("--moves", nargs="+", default=["alternating"],
                         choices=["alternating", "simultaneous"])
-    parser.add_argument("--min-steps", type=int, default=600_000,
-                        help="session-steps to time per measurement")
+    parser.add_argument("--min-steps", type=int, default=4_500_000,
+                        help="about this many session-steps per measurement (5000 games per "
+                             "session at most, 150 at least)")
     parser.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE)
     args = parser.parse_args()
     ref = reference(args.reference)
@@ -76,7 +79,7 @@ def main() -> None:
         print(json.dumps({"reference_session_steps_per_s": ref}))
     for moves in args.moves:
         for b in args.sessions:
-            row = measure(b, moves, min_steps=args.min_steps if b > 1 else args.min_steps // 10)
+            row = measure(b, moves, min_steps=args.min_steps)
             if ref is not None:
                 row["ratio_to_reference"] = row["session_steps_per_s"] / ref
             print(json.dumps(row), flush=True)

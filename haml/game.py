@@ -230,17 +230,22 @@ def _check_sessions(n_sessions) -> int:
     return int(n_sessions)
 
 
+@numba.njit(cache=True, inline="always")
+def inverse_cdf(cdf, x):
+    """The index ``k`` with ``cdf[k-1] <= x < cdf[k]`` (the last one absorbs rounding)."""
+    k = 0
+    last = cdf.shape[0] - 1
+    while k < last and x >= cdf[k]:
+        k += 1
+    return k
+
+
 @numba.njit(cache=True)
 def _sample_from(values, cdf, u):
     """``values[k]`` with ``k`` the inverse-CDF index of each uniform in ``u``."""
-    n = u.shape[0]
-    out = np.empty(n, values.dtype)
-    last = cdf.shape[0] - 1
-    for b in range(n):
-        k = 0
-        while k < last and u[b] >= cdf[k]:
-            k += 1
-        out[b] = values[k]
+    out = np.empty(u.shape[0], values.dtype)
+    for b in range(u.shape[0]):
+        out[b] = values[inverse_cdf(cdf, u[b])]
     return out
 
 

@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from haml.exploration import sample_strategy
-from haml.game import TabularGame, _check_sessions
+from haml.game import TabularGame, _check_sessions, inverse_cdf
 from haml.heuristic import Transition
 
 __all__ = ["FixedPolicy", "Outcomes", "Player", "UniformRandom", "play"]
@@ -34,7 +34,10 @@ class Player(Protocol):
         ...
 
     def observe(self, transition: Transition) -> None:
-        """Learn (or not) from one step, seen from this player's side."""
+        """Learn (or not) from one step, seen from this player's side.
+
+        A player whose class sets ``learns = False`` is not handed transitions at all.
+        """
         ...
 
 
@@ -47,6 +50,8 @@ class UniformRandom:
 
     n_actions: int = attrs.field()
     name: str = "Random"
+    #: play() need not hand it transitions
+    learns = False
 
     @n_actions.validator
     def _check(self, attribute, value):
@@ -78,6 +83,8 @@ class FixedPolicy:
     probabilities: np.ndarray = attrs.field(converter=lambda p: np.asarray(p, np.float64),
                                             eq=False)
     name: str = "Fixed"
+    #: play() need not hand it transitions
+    learns = False
 
     def __attrs_post_init__(self):
         p = self.probabilities
@@ -161,10 +168,11 @@ def _truncation(t_game, terminal, horizon):
 
 
 @numba.njit(cache=True)
-def _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc, games,
-            out_ret, out_len, out_term, n_games):
-    """Book the step, start new games where one ended, and return the sessions still due
-    to play (``active`` is updated in place)."""
+def _record(states, s2, u, initial_state, initial_cdf, r, terminal, truncated, active,
+            t_game, acc, games, out_ret, out_len, out_term, n_games):
+    """Book the step, start new games where one ended (a state drawn from the initial
+    distribution with ``u``, as ``TabularGame.reset`` does), and return the number of
+    sessions still due to play (``active`` is updated in place)."""
     n = states.shape[0]
     n_active = 0
     for b in range(n):
@@ -178,7 +186,7 @@ def _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc, game
                 games[b] = g + 1
             acc[b] = 0.0
             t_game[b] = 0
-            states[b] = fresh[b]
+            states[b] = initial_state[inverse_cdf(initial_cdf, u[b])]
         else:
             states[b] = s2[b]
         active[b] = games[b] < n_games
@@ -254,18 +262,24 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     step = 0
     active = np.ones(B, np.bool_)
     n_active = B
+    initial_cdf = np.cumsum(game.initial_prob)
+    first_learns = getattr(first, "learns", True)  # fixed policies say they do not
+    second_learns = getattr(second, "learns", True)
     while n_active:
         a = first.act(states, rng)
         o = second.act(states, rng)
         s2, r, terminal = game.step(states, a, o, rng)
         truncated = _truncation(t_game, terminal, horizon)
-        first.observe(Transition(states, a, o, r, s2, terminal, truncated, active))
-        second.observe(Transition(states, o, a, -r, s2, terminal, truncated, active))
-        fresh = game.reset(B, rng)
+        if first_learns:
+            first.observe(Transition(states, a, o, r, s2, terminal, truncated, active))
+        if second_learns:
+            second.observe(Transition(states, o, a, -r, s2, terminal, truncated, active))
+        u = rng.random((B,))  # the draw of game.reset, for the sessions whose game ended
         states, active = states.copy(), active.copy()  # the transitions keep their own
         before = games.copy() if callback is not None else None
-        n_active = _record(states, s2, fresh, r, terminal, truncated, active, t_game, acc,
-                           games, out_ret, out_len, out_term, n_games)
+        n_active = _record(states, s2, u, game.initial_state, initial_cdf, r, terminal,
+                           truncated, active, t_game, acc, games, out_ret, out_len, out_term,
+                           n_games)
         if callback is not None:
             due = np.flatnonzero((games != before) & (games % callback_every == 0))
             if due.size:

@@ -59,6 +59,8 @@ class SessionStreams:
         self._buffer = np.empty((buffer_size, len(generators)))
         self._position = buffer_size
         self._n = len(generators)
+        self._one = (self._n,)  # the sizes drawn at every step, compared first
+        self._two = (self._n, 2)
 
     @classmethod
     def from_seed(cls, seed, n_sessions: int, buffer_size: int = 4096) -> SessionStreams:
@@ -74,6 +76,14 @@ class SessionStreams:
 
     def random(self, size) -> np.ndarray:
         """Uniforms in [0, 1) of shape ``size``; ``size[0]`` must be the number of sessions."""
+        p = self._position
+        if p + 2 <= self.buffer_size:  # the hot paths: one or two values per session
+            if size == self._one:
+                self._position = p + 1
+                return self._buffer[p].copy()
+            if size == self._two:
+                self._position = p + 2
+                return self._buffer[p:p + 2].T.copy()
         if type(size) is tuple and 1 <= len(size) <= 2 and size[0] == self._n:
             per_session = 1 if len(size) == 1 else int(size[1])  # the hot paths
         else:

@@ -300,17 +300,30 @@ def act_fused(t, A, O, states, use_cached, policy, margins, xi, solver, tol, max
               epsilon, u):
     """Eq. 5 and eq. 4 in one call: scores, their maximin strategy, epsilon-greedy.
 
+    Where the heuristic suggests nothing (or ``xi = 0``) the scores are Q itself, whose
+    maximin strategy ``pi`` every update keeps: only the other sessions are solved.
     Returns ``actions (B,)``, the scores and the number of failed solves (the caller then
     re-solves with the solver object, which resolves or raises).
     """
     m = gather(t, A, O, states)
+    strategy = gather_rows(t, A, O, states)
     n_failed = 0
-    if use_cached:
-        strategy = gather_rows(t, A, O, states)
-    else:
-        if policy.shape[0] > 0:
+    if not use_cached and policy.shape[0] > 0:
+        n = states.shape[0]
+        rows = np.empty(n, np.int64)
+        k = 0
+        for b in range(n):
+            if policy[states[b]] >= 0 and xi[b] != 0.0:
+                rows[k] = b
+                k += 1
+        if k > 0:
             add_policy_margins(policy, margins, states, m, xi)
-        _, strategy, _, n_failed = solve_batch(m, solver, tol, max_pivots)
+            sub = np.empty((k, A, O))
+            for j in range(k):
+                sub[j] = m[rows[j]]
+            _, sub_strategy, _, n_failed = solve_batch(sub, solver, tol, max_pivots)
+            for j in range(k):
+                strategy[rows[j]] = sub_strategy[j]
     return _epsilon_greedy(strategy, epsilon, u), m, n_failed
 
 

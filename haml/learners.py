@@ -491,10 +491,11 @@ class MinimaxLearner:
                 self.table, *self._shape, self.steps, self._role, tr.states, tr.actions,
                 tr.other_actions, tr.rewards, tr.next_states, tr.terminal, self.discount,
                 rate, r0, r1, alpha, tr.active, code, tol, pivots)
-            if n_failed:
+            if n_failed:  # the solver object resolves (or raises on) what failed
                 rows = np.flatnonzero(failed)
                 value, strategy = self._solve(tr.states[rows], m[rows])
-                k.scatter(self.table, *self._shape, tr.states[rows], value, strategy)
+                k.scatter_flat(self.table, *self._shape, rows, tr.states[rows], value,
+                               strategy)
             return
         if self.target == "sarsa":
             self._observe_sarsa(transition)

@@ -241,6 +241,11 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     for name, p in (("first", first), ("second", second)):
         if not isinstance(p, Player):
             raise TypeError(f"{name} must implement Player (reset, act, observe), got {p!r}")
+    if isinstance(callback_every, bool) or not isinstance(callback_every, int | np.integer) \
+            or callback_every < 1:
+        raise ValueError(f"callback_every must be a positive int, got {callback_every!r}")
+    if callback is not None and not callable(callback):
+        raise TypeError(f"callback must be callable, got {callback!r}")
     if reset_players:
         first.reset(B, rng)
         second.reset(B, rng)
@@ -252,11 +257,6 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     t_game = np.zeros(B, np.int64)
     acc = np.zeros(B)
     games = np.zeros(B, np.int64)
-    if isinstance(callback_every, bool) or not isinstance(callback_every, int | np.integer) \
-            or callback_every < 1:
-        raise ValueError(f"callback_every must be a positive int, got {callback_every!r}")
-    if callback is not None and not callable(callback):
-        raise TypeError(f"callback must be callable, got {callback!r}")
     bar = _progress_bar(progress, B * n_games, f"{_name(first)} vs {_name(second)}")
     done_before = 0
     step = 0

@@ -52,8 +52,8 @@ def _python_blocks(path):
     return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
 
 
-@pytest.mark.parametrize("page", ["getting-started.md"])
+@pytest.mark.parametrize("page", ["docs/getting-started.md", "README.md"])
 def test_documentation_code_runs(page):
     namespace: dict = {}
-    for block in _python_blocks(ROOT / "docs" / page):
-        exec(compile(block, f"docs/{page}", "exec"), namespace)
+    for block in _python_blocks(ROOT / page):
+        exec(compile(block, page, "exec"), namespace)

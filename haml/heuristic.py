@@ -67,13 +67,11 @@ class LearningHeuristic(Heuristic, Protocol):
         """Update ``H_t`` from one step of the batch (Table 2)."""
         ...
 
-# Optional speed paths (``values`` stays the definition of H):
-# - ``add_to(scores, states, xi) -> bool``: add ``xi * H`` to the gathered scores
-#   ``(B, A, O)`` in place and return True, or return False to let the learner call
-#   ``values``;
-# - ``sparse_form() -> (policy (S,), margins (B, S, O)) or None``: H is fixed and suggests
-#   one action per state, ``H(s, a, o) = margins[b, s, o]`` if ``a = policy[s]`` else 0;
-#   a learner then folds it into its compiled action choice.
+# An optional speed path (``values`` stays the definition of H):
+# ``sparse_form() -> (policy (S,), margins (B, S, O)) or None``: H is fixed and suggests
+# one action per state, ``H(s, a, o) = margins[b, s, o]`` if ``a = policy[s]`` else 0;
+# a learner then adds it in place with ``add_policy_margins`` (also inside its compiled
+# action choice) instead of calling ``values``. None means: call ``values``.
 
 
 @numba.njit(cache=True)

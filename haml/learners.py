@@ -38,7 +38,7 @@ import numpy as np
 from haml import _kernels as k
 from haml.exploration import EpsilonGreedy, Exploration, Greedy, _epsilon_greedy
 from haml.game import BOTH, FIRST, SECOND, TabularGame, _check_sessions, _ids
-from haml.heuristic import Heuristic, Transition
+from haml.heuristic import Heuristic, Transition, add_policy_margins
 from haml.schedules import Constant, ExponentialDecay, Schedule, as_schedule, batch_values
 from haml.solvers import MaxMin, Simplex, StageSolver
 
@@ -255,7 +255,6 @@ class MinimaxLearner:
     _pending: tuple | None = attrs.field(init=False, default=None, repr=False)
     _heuristic_learns: bool = attrs.field(init=False, default=False, repr=False)
     _xi_constant: bool = attrs.field(init=False, default=False, repr=False)
-    _heuristic_adds: bool = attrs.field(init=False, default=False, repr=False)
     _kernel_solver: tuple | None = attrs.field(init=False, default=None, repr=False)
     _fused_observe: bool = attrs.field(init=False, default=False, repr=False)
     _rate_code: tuple = attrs.field(init=False, default=(2, 0.0, 1.0), repr=False)
@@ -265,7 +264,6 @@ class MinimaxLearner:
         self._role = np.ascontiguousarray(self._view.mover, dtype=np.int64)
         self._solver_list, self._solver_of_state = self._assign_solvers()
         self._heuristic_learns = hasattr(self.heuristic, "observe")
-        self._heuristic_adds = hasattr(self.heuristic, "add_to")
         self._xi_constant = isinstance(self.xi, Constant) and self.xi.value != 0
         self._kernel_solver = self._compiled_solver() if self.compiled else None
         self._fused_observe = (self._kernel_solver is not None and self.target == "minimax_q"
@@ -308,14 +306,22 @@ class MinimaxLearner:
     @property
     def uses_compiled_path(self) -> bool:
         """Whether act runs as one compiled call (see ``compiled``) with the current parts."""
-        if self._kernel_solver is None or type(self.exploration) not in (EpsilonGreedy,
-                                                                        Greedy):
-            return False
-        return self.heuristic is None or self._sparse_heuristic() is not None
+        return self._compiled_act()[0]
 
     def _sparse_heuristic(self):
+        """The heuristic's ``sparse_form()`` (fixed, one action per state), or None."""
         form = getattr(self.heuristic, "sparse_form", None)
         return None if form is None else form()
+
+    def _compiled_act(self):
+        """``(True, sparse form or None)`` when act can run compiled, else ``(False, None)``."""
+        if self._kernel_solver is None or type(self.exploration) not in (EpsilonGreedy,
+                                                                        Greedy):
+            return False, None
+        if self.heuristic is None:
+            return True, None
+        sparse = self._sparse_heuristic()
+        return sparse is not None, sparse
 
     def _assign_solvers(self):
         chosen = self.solvers
@@ -417,8 +423,10 @@ class MinimaxLearner:
         xi = batch_values(self.xi, self.steps, len(states))
         if not (self._xi_constant or xi.any()):
             return m, False
-        if self._heuristic_adds and self.heuristic.add_to(m, states, xi):
-            return m, True  # the provider added xi * H to the fresh gather in place
+        sparse = self._sparse_heuristic()
+        if sparse is not None:  # H fixed, one action per state: add it in place
+            add_policy_margins(*sparse, states, m, xi)
+            return m, True
         h = np.ascontiguousarray(self.heuristic.values(states, m), dtype=np.float64)
         return k.add_scaled(m, h, xi), True
 
@@ -426,11 +434,9 @@ class MinimaxLearner:
         """Eq. 5: the actions ``(B,)`` of the sessions in ``states (B,)``."""
         self._check_reset()
         states = _ids(states)
-        if self._kernel_solver is not None and type(self.exploration) in (EpsilonGreedy,
-                                                                         Greedy):
-            sparse = None if self.heuristic is None else self._sparse_heuristic()
-            if self.heuristic is None or sparse is not None:
-                return self._act_compiled(states, sparse, rng)
+        compiled, sparse = self._compiled_act()
+        if compiled:
+            return self._act_compiled(states, sparse, rng)
         if self.heuristic is None and not getattr(self.exploration, "uses_scores", True):
             # the maximin strategy of Q is kept up to date by every update
             strategy = k.gather_rows(self.table, *self._shape, states)

@@ -27,8 +27,6 @@ import attrs
 import numba
 import numpy as np
 
-from haml.heuristic import add_policy_margins
-
 __all__ = ["PolicyHeuristic"]
 
 
@@ -167,24 +165,12 @@ class PolicyHeuristic:
         if self.q_source == "initial":
             self._margins = _margins(self.policy, q, float(self.eta))
 
-    def add_to(self, scores, states, xi) -> bool:
-        """Add ``xi * H`` to ``scores (B, A, O)`` in place, when H does not depend on the
-        current Q (``q_source="initial"``); returns False (nothing done) otherwise.
-
-        An optional fast path a learner uses instead of :meth:`values`: it saves building
-        ``H`` as a dense array at every step.
-        """
-        if self.q_source != "initial" or self._margins is None \
-                or self._margins.shape[0] != len(states):
-            return False
-        add_policy_margins(self.policy, self._margins, states, scores, xi)
-        return True
-
     def sparse_form(self):
         """``(policy (S,), margins (B, S, O))`` with ``H(s, a, o) = margins[b, s, o]`` if
         ``a = policy[s]`` else 0, when H is fixed (``q_source="initial"``); else None.
 
-        Lets a learner fold H into its compiled action choice.
+        Lets a learner add H to its scores in place (``haml.heuristic.add_policy_margins``)
+        and fold it into its compiled action choice, instead of building a dense H.
         """
         if self.q_source != "initial" or self._margins is None:
             return None

@@ -9,7 +9,7 @@ from hypothesis.extra.numpy import arrays
 from games.matrix import matching_pennies, rock_paper_scissors
 from games.soccer import soccer
 from haml.exploration import Boltzmann, EpsilonGreedy, Greedy
-from haml.heuristic import Transition
+from haml.heuristic import Transition, add_policy_margins
 from haml.learners import (
     MinimaxLearner,
     Spreading,
@@ -476,10 +476,10 @@ def test_policy_heuristic_fast_path_adds_what_values_gives():
     xi = np.array([1.0, 2.0, 0.5])
     want = m + xi[:, None, None] * h.values(states, m)
     got = m.copy()
-    assert h.add_to(got, states, xi)
+    add_policy_margins(*h.sparse_form(), states, got, xi)
     np.testing.assert_allclose(got, want)
     current = PolicyHeuristic(np.array([0, -1, 3, 2, 1, 0]), 4, q_source="current")
-    assert not current.add_to(m.copy(), states, xi)  # H depends on Q: no fast path
+    assert current.sparse_form() is None  # H depends on Q: no fast path
 
 
 @pytest.mark.parametrize("moves", ["alternating", "simultaneous"])

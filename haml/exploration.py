@@ -139,4 +139,4 @@ class Boltzmann:
         p = np.exp(z)
         p /= p.sum(axis=1, keepdims=True)
         u = rng.random((n, 2))
-        return _epsilon_greedy(p, np.zeros(n), np.column_stack([np.ones(n), u[:, 1]]))
+        return sample_strategy(p, u[:, 1])

@@ -32,30 +32,34 @@ class Exploration(Protocol):
     def choose(self, scores, strategy, step, rng) -> np.ndarray: ...
 
 
+@numba.njit(cache=True, inline="always")
+def _epsilon_greedy_one(strategy, epsilon, u0, u1):
+    """Eq. 4 for one session: a uniform action if ``u0 < epsilon``, else the inverse CDF of
+    ``u1`` over ``strategy (A,)``. The one definition every compiled path shares."""
+    A = strategy.shape[0]
+    if u0 < epsilon:
+        a = int(u1 * A)
+        return a if a < A else A - 1
+    acc = 0.0
+    last = 0
+    for i in range(A):
+        p = strategy[i]
+        if p > 0.0:
+            last = i
+            acc += p
+            if u1 < acc:
+                return i
+    # a strategy whose mass sums slightly below 1 gives its last positive action
+    return last
+
+
 @numba.njit(cache=True)
 def _epsilon_greedy(strategy, epsilon, u):
     """Row ``b``: uniform action if ``u[b, 0] < epsilon[b]``, else inverse CDF of ``u[b, 1]``."""
-    n, A = strategy.shape
+    n = strategy.shape[0]
     out = np.empty(n, np.int64)
     for b in range(n):
-        if u[b, 0] < epsilon[b]:
-            a = int(u[b, 1] * A)
-            out[b] = a if a < A else A - 1
-            continue
-        acc = 0.0
-        a = -1
-        last = 0
-        x = u[b, 1]
-        for i in range(A):
-            p = strategy[b, i]
-            if p > 0.0:
-                last = i
-                acc += p
-                if x < acc:
-                    a = i
-                    break
-        # a strategy whose mass sums slightly below 1 gives its last positive action
-        out[b] = a if a >= 0 else last
+        out[b] = _epsilon_greedy_one(strategy[b], epsilon[b], u[b, 0], u[b, 1])
     return out
 
 

@@ -249,30 +249,32 @@ def _sample_from(values, cdf, u):
     return out
 
 
+@numba.njit(cache=True, inline="always")
+def _step_one(next_state, prob, reward, terminal, s, a, o, u):
+    """One session's step: the outcome of ``(s, a, o)`` by inverse CDF of ``u``."""
+    K = prob.shape[3]
+    acc = 0.0
+    # inverse CDF over the outcomes; the last non-padding outcome absorbs rounding
+    last = 0
+    for j in range(K):
+        p = prob[s, a, o, j]
+        if p > 0.0:
+            last = j
+            acc += p
+            if u < acc:
+                break
+    return next_state[s, a, o, last], reward[s, a, o, last], terminal[s, a, o, last]
+
+
 @numba.njit(cache=True)
 def _step(next_state, prob, reward, terminal, s, a, o, u):
     n = s.shape[0]
     s2 = np.empty(n, np.int64)
     r = np.empty(n, np.float64)
     done = np.empty(n, np.bool_)
-    K = prob.shape[3]
     for b in range(n):
-        sb, ab, ob = s[b], a[b], o[b]
-        acc = 0.0
-        k = 0
-        # inverse CDF over the outcomes; the last non-padding outcome absorbs rounding
-        last = 0
-        for j in range(K):
-            p = prob[sb, ab, ob, j]
-            if p > 0.0:
-                last = j
-                acc += p
-                if u[b] < acc:
-                    break
-        k = last
-        s2[b] = next_state[sb, ab, ob, k]
-        r[b] = reward[sb, ab, ob, k]
-        done[b] = terminal[sb, ab, ob, k]
+        s2[b], r[b], done[b] = _step_one(next_state, prob, reward, terminal, s[b], a[b],
+                                         o[b], u[b])
     return s2, r, done
 
 

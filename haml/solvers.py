@@ -127,6 +127,28 @@ def guaranteed_value(payoffs, strategy) -> np.ndarray:
 # --- eq. 3: pure max-min -----------------------------------------------------------------
 
 
+@numba.njit(cache=True, inline="always")
+def _maxmin_one(x, A, O):
+    """Eq. 3 on one flat matrix ``x (A*O,)``: value, argmax row (ties to the lowest) and
+    whether an entry is not finite. The one definition every compiled path shares."""
+    best = -np.inf
+    arg = 0
+    finite = True
+    for a in range(A):
+        worst = np.inf
+        base = a * O
+        for o in range(O):
+            v = x[base + o]
+            if not np.isfinite(v):
+                finite = False
+            if v < worst:
+                worst = v
+        if worst > best:
+            best = worst
+            arg = a
+    return best, arg, finite
+
+
 @numba.njit(cache=True)
 def _maxmin(m):
     n, A, O = m.shape
@@ -135,20 +157,9 @@ def _maxmin(m):
     strategy = np.zeros((n, A))
     bad = -1
     for i in range(n):
-        best = -np.inf
-        arg = 0
-        for a in range(A):
-            worst = np.inf
-            base = a * O
-            for o in range(O):
-                x = mf[i, base + o]
-                if not np.isfinite(x):
-                    bad = i
-                if x < worst:
-                    worst = x
-            if worst > best:
-                best = worst
-                arg = a
+        best, arg, finite = _maxmin_one(mf[i], A, O)
+        if not finite:
+            bad = i
         value[i] = best
         strategy[i, arg] = 1.0
     return value, strategy, bad
@@ -341,6 +352,81 @@ def _certify(m, i, basis, y_basic, x, pi, q):
 
 
 @numba.njit(cache=True)
+def _simplex_work(A, O):
+    """The work space of :func:`_simplex_game` for ``(A, O)`` games: ``(work, basis)``."""
+    return np.empty((A + 1) * (O + A + 1) + 3 * A + O), np.empty(A, np.int64)
+
+
+@numba.njit(cache=True)
+def _simplex_game(m, i, tol, max_pivots, work, basis, strategy):
+    """Solve and certify game ``i`` of ``m (N, A, O)`` (eq. 2) into ``strategy (A,)``.
+
+    Returns ``(status, value)``; for a failed game the value holds the duality gap or the
+    pivot count instead. ``work`` and ``basis`` come from :func:`_simplex_work`. The one
+    definition every compiled path shares.
+    """
+    A, O = m.shape[1], m.shape[2]
+    size = (A + 1) * (O + A + 1)
+    t = work[:size].reshape((A + 1, O + A + 1))
+    y_basic = work[size:size + A]
+    x = work[size + A:size + 2 * A]
+    pi = work[size + 2 * A:size + 3 * A]
+    q = work[size + 3 * A:]
+    for a in range(A):
+        strategy[a] = 0.0
+    # Finiteness, range, pure max-min (on row a_star) and min-max.
+    finite = True
+    lo = np.inf
+    hi = -np.inf
+    maxmin = -np.inf
+    a_star = 0
+    for a in range(A):
+        worst = np.inf
+        for o in range(O):
+            v = m[i, a, o]
+            finite &= np.isfinite(v)
+            lo = min(lo, v)
+            hi = max(hi, v)
+            worst = min(worst, v)
+        if worst > maxmin:
+            maxmin = worst
+            a_star = a
+    if not finite:
+        return _NONFINITE, 0.0
+    minmax = np.inf
+    for o in range(O):
+        best = -np.inf
+        for a in range(A):
+            best = max(best, m[i, a, o])
+        minmax = min(minmax, best)
+    # max-min <= V <= min-max always; equality is a pure saddle point. This covers
+    # one row, one column and constant matrices exactly, with no arithmetic.
+    if maxmin >= minmax:
+        strategy[a_star] = 1.0
+        return _OK, maxmin
+
+    width = hi - lo
+    code, pivots = _pivot_to_optimum(m, i, lo, width, t, basis, max_pivots)
+    if code != _OK:
+        return code, float(pivots)
+    for k in range(A):
+        y_basic[k] = t[k, O + A]
+        x[k] = t[A, O + k]
+    scale = max(1.0, hi, -lo)
+    g_row, gap = _certify(m, i, basis, y_basic, x, pi, q)
+    rounds = 0
+    while gap > _REFINE_GAP * scale and rounds < _REFINE_ROUNDS:
+        _refine(m, i, lo, width, t, basis, y_basic, x)
+        g_row, gap = _certify(m, i, basis, y_basic, x, pi, q)
+        rounds += 1
+    if not gap <= tol * scale:
+        return _UNCERTIFIED, gap
+    for a in range(A):
+        strategy[a] = pi[a]
+    return _OK, g_row
+
+
+@numba.njit(cache=True)
 def _simplex(m, tol, max_pivots):
     """Solve and certify every game of ``m (N, A, O)`` (eq. 2); see :class:`Simplex`.
 
@@ -353,73 +439,13 @@ def _simplex(m, tol, max_pivots):
     status = np.zeros(n, np.int8)
     n_failed = 0
     # One allocation for all the work space: allocations dominate a call on a few games.
-    size = (A + 1) * (O + A + 1)
-    work = np.empty(size + 3 * A + O)
-    t = work[:size].reshape((A + 1, O + A + 1))
-    y_basic = work[size:size + A]
-    x = work[size + A:size + 2 * A]
-    pi = work[size + 2 * A:size + 3 * A]
-    q = work[size + 3 * A:]
-    basis = np.empty(A, np.int64)
+    work, basis = _simplex_work(A, O)
     for i in range(n):
-        # Finiteness, range, pure max-min (on row a_star) and min-max.
-        finite = True
-        lo = np.inf
-        hi = -np.inf
-        maxmin = -np.inf
-        a_star = 0
-        for a in range(A):
-            worst = np.inf
-            for o in range(O):
-                v = m[i, a, o]
-                finite &= np.isfinite(v)
-                lo = min(lo, v)
-                hi = max(hi, v)
-                worst = min(worst, v)
-            if worst > maxmin:
-                maxmin = worst
-                a_star = a
-        if not finite:
-            status[i] = _NONFINITE
-            n_failed += 1
-            continue
-        minmax = np.inf
-        for o in range(O):
-            best = -np.inf
-            for a in range(A):
-                best = max(best, m[i, a, o])
-            minmax = min(minmax, best)
-        # max-min <= V <= min-max always; equality is a pure saddle point. This covers
-        # one row, one column and constant matrices exactly, with no arithmetic.
-        if maxmin >= minmax:
-            value[i] = maxmin
-            strategy[i, a_star] = 1.0
-            continue
-
-        width = hi - lo
-        code, pivots = _pivot_to_optimum(m, i, lo, width, t, basis, max_pivots)
+        code, v = _simplex_game(m, i, tol, max_pivots, work, basis, strategy[i])
+        status[i] = code
+        value[i] = v
         if code != _OK:
-            status[i] = code
-            value[i] = pivots
             n_failed += 1
-            continue
-        for k in range(A):
-            y_basic[k] = t[k, O + A]
-            x[k] = t[A, O + k]
-        scale = max(1.0, hi, -lo)
-        g_row, gap = _certify(m, i, basis, y_basic, x, pi, q)
-        rounds = 0
-        while gap > _REFINE_GAP * scale and rounds < _REFINE_ROUNDS:
-            _refine(m, i, lo, width, t, basis, y_basic, x)
-            g_row, gap = _certify(m, i, basis, y_basic, x, pi, q)
-            rounds += 1
-        if not gap <= tol * scale:
-            status[i] = _UNCERTIFIED
-            value[i] = gap
-            n_failed += 1
-            continue
-        value[i] = g_row
-        strategy[i] = pi
     return value, strategy, status, n_failed
 
 

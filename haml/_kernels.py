@@ -23,7 +23,7 @@ import numpy as np
 from haml.exploration import _epsilon_greedy
 from haml.heuristic import add_policy_margins
 from haml.schedules import exponential_rate
-from haml.solvers import _maxmin, _simplex
+from haml.solvers import _maxmin, _maxmin_one, _simplex, _simplex_game, _simplex_work
 
 
 @numba.njit(cache=True)
@@ -354,3 +354,39 @@ def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, rate, r
         if mask[b]:
             steps[b] += 1
     return m, failed, n_failed
+
+
+@numba.njit(cache=True)
+def refresh_table(t, A, O, solver, tol, max_pivots):
+    """``V`` and ``pi`` of every state of every session from ``Q``, in place, by a built-in
+    solver (codes as in :func:`solve_batch`); no copy of the table is made.
+
+    Returns the ``(B, S)`` mask of the pairs whose compiled solve failed (left for the
+    solver object, which resolves or raises).
+    """
+    B, S = t.shape[0], t.shape[1]
+    c = A * O
+    m3 = np.empty((1, A, O))
+    mf = m3.reshape(c)
+    work, basis = _simplex_work(A, O)
+    strategy = np.empty(A)
+    failed = np.zeros((B, S), np.bool_)
+    for b in range(B):
+        for s in range(S):
+            for i in range(c):
+                mf[i] = t[b, s, i]
+            if solver == 0:
+                value, arg, ok = _maxmin_one(mf, A, O)
+                for j in range(A):
+                    strategy[j] = 0.0
+                strategy[arg] = 1.0
+            else:
+                code, value = _simplex_game(m3, 0, tol, max_pivots, work, basis, strategy)
+                ok = code == 0
+            if not ok:
+                failed[b, s] = True
+                continue
+            t[b, s, c] = value
+            for j in range(A):
+                t[b, s, c + 1 + j] = strategy[j]
+    return failed

@@ -36,11 +36,13 @@ import attrs
 import numpy as np
 
 from haml import _kernels as k
+from haml._session_loop import LEARNER, PlayerKernel
 from haml.exploration import EpsilonGreedy, Exploration, Greedy, _epsilon_greedy
 from haml.game import BOTH, FIRST, SECOND, TabularGame, _check_sessions, _ids
 from haml.heuristic import Heuristic, Transition, add_policy_margins
 from haml.schedules import Constant, ExponentialDecay, Schedule, as_schedule, batch_values
 from haml.solvers import MaxMin, Simplex, StageSolver
+from haml.streams import fill_random
 
 __all__ = [
     "MinimaxLearner",
@@ -323,6 +325,44 @@ class MinimaxLearner:
         sparse = self._sparse_heuristic()
         return sparse is not None, sparse
 
+    def _session_kernel(self, game: TabularGame, side: int, n_sessions: int):
+        """This learner as a part of ``play``'s compiled session loop, or None.
+
+        Offered when act and observe already run compiled (see ``compiled``), the
+        heuristic is fixed, and ``xi``, epsilon and the learning rate are constants or
+        the exponential decay on the session's steps: what the loop computes in place.
+        """
+        compiled, sparse = self._compiled_act()
+        if not (compiled and self._fused_observe) or self._heuristic_learns:
+            return None
+        if self.table is None or self.table.shape[0] != n_sessions or side != self.player:
+            return None
+        A, O = self._shape
+        if (game.n_states != self.game.n_states
+                or (A, O) != (game.n_actions[side], game.n_actions[1 - side])):
+            return None
+        if type(self.xi) is not Constant or self._rate_code[0] == 2:
+            return None
+        if type(self.exploration) is Greedy:
+            epsilon = 0.0
+        elif type(self.exploration.epsilon) is Constant:
+            epsilon = self.exploration.epsilon.value
+        else:
+            return None
+        use_heuristic = sparse is not None and self.xi.value != 0.0
+        policy, margins = sparse if use_heuristic else (_NO_POLICY, _NO_MARGINS)
+        if use_heuristic and (np.shape(margins)[:2] != (n_sessions, game.n_states)
+                              or np.shape(policy) != (game.n_states,)):
+            return None
+        code, tol, pivots = self._kernel_solver
+        return PlayerKernel(
+            LEARNER, A, O, table=self.table, steps=self.steps, role=self._role,
+            policy=np.ascontiguousarray(policy, np.int64),
+            margins=np.ascontiguousarray(margins, np.float64), heuristic=use_heuristic,
+            epsilon=float(epsilon), xi=float(self.xi.value), solver_code=code, tol=tol,
+            max_pivots=pivots, discount=float(self.discount), rate=self._rate_code,
+            solver=self._solver_list[0])
+
     def _assign_solvers(self):
         chosen = self.solvers
         if chosen is None:
@@ -372,15 +412,15 @@ class MinimaxLearner:
         S = self.game.n_states
         A, O = self._view.n_actions
         low, high = (float(x) for x in self.q_init)
-        q = rng.random((n, S * A * O))  # the paper: 0 <= Q(s, a, o) <= 1
-        if (low, high) != (0.0, 1.0):
-            q *= high - low
-            q += low
         # Q, V and pi of a state side by side (haml/_kernels.py): one memory trip a step;
         # rows padded to whole 64-byte cache lines
         width = -(-(A * O + 1 + A) // 8) * 8
         self.table = np.zeros((n, S, width))
-        self.table[:, :, :A * O] = q.reshape(n, S, A * O)
+        q = self.table[:, :, :A * O]
+        fill_random(rng, q)  # the paper: 0 <= Q(s, a, o) <= 1
+        if (low, high) != (0.0, 1.0):
+            q *= high - low
+            q += low
         self.steps = np.zeros(n, np.int64)
         self.visits = (np.zeros((n, S, A, O), np.int64)
                        if self.learning_rate_clock == "visits" else None)
@@ -581,9 +621,15 @@ class MinimaxLearner:
         k.scatter(self.table, *self._shape, states, value, strategy)
 
     def _refresh_all(self) -> None:
-        """V and pi of every state of every session (no copies: Q is contiguous)."""
+        """V and pi of every state of every session."""
         n, S = self.table.shape[:2]
         A, O = self._shape
+        if self._kernel_solver is not None:  # in place, one compiled pass
+            failed = k.refresh_table(self.table, A, O, *self._kernel_solver)
+            if failed.any():
+                sess, states = np.nonzero(failed)
+                self._refresh_flat(sess, states)
+            return
         states = np.tile(np.arange(S), n)
         q = np.ascontiguousarray(self.table[:, :, :A * O]).reshape(n * S, A, O)
         value, strategy = self._solve(states, q)

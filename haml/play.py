@@ -14,9 +14,11 @@ import attrs
 import numba
 import numpy as np
 
+from haml import _session_loop as loop
 from haml.exploration import sample_strategy
 from haml.game import TabularGame, _check_sessions, inverse_cdf
 from haml.heuristic import Transition
+from haml.streams import SessionStreams
 
 __all__ = ["FixedPolicy", "Outcomes", "Player", "UniformRandom", "play"]
 
@@ -75,6 +77,12 @@ class UniformRandom:
     def observe(self, transition):
         """A fixed policy does not learn."""
 
+    def _session_kernel(self, game, side, n_sessions):
+        """This player in ``play``'s compiled session loop (haml/_session_loop.py)."""
+        if self.n_actions != game.n_actions[side]:
+            return None
+        return loop.PlayerKernel(loop.UNIFORM, int(self.n_actions))
+
 
 @attrs.frozen
 class FixedPolicy:
@@ -109,6 +117,17 @@ class FixedPolicy:
 
     def observe(self, transition):
         """A fixed policy does not learn."""
+
+    def _session_kernel(self, game, side, n_sessions):
+        """This player in ``play``'s compiled session loop (haml/_session_loop.py)."""
+        p = self.probabilities
+        per_session = p.ndim == 3
+        if p.shape[-2:] != (game.n_states, game.n_actions[side]) or (
+                per_session and p.shape[0] != n_sessions):
+            return None
+        return loop.PlayerKernel(loop.FIXED, game.n_actions[side],
+                                 probabilities=p if per_session else p[None],
+                                 per_session=per_session)
 
 
 @attrs.frozen
@@ -196,7 +215,8 @@ def _record(states, s2, u, initial_state, initial_cdf, r, terminal, truncated, a
 
 def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
          n_sessions: int | None = None, reset_players: bool = True, progress=None,
-         callback=None, callback_every: int = 1) -> Outcomes:
+         callback=None, callback_every: int = 1, compiled: bool = True, threads: int = 1
+         ) -> Outcomes:
     """Play ``n_games`` games in every session of a batch; players learn as they go.
 
     Parameters
@@ -223,6 +243,18 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
         :class:`haml.monitors.EquilibriumRecorder`. It draws no random numbers.
     callback_every : int
         Games between calls (e.g. the games of a match).
+    compiled : bool
+        Play one session at a time in one compiled call when every part allows it: the
+        players are haml's own (:class:`UniformRandom`, :class:`FixedPolicy`, a
+        :class:`~haml.learners.MinimaxLearner` whose act and observe run compiled, with
+        constant ``xi`` and epsilon), ``rng`` is :class:`~haml.streams.SessionStreams`
+        and there is no callback. The outcomes, the players' state and the streams are
+        the same as in lock-step (``haml/_session_loop.py``); only the speed differs.
+        Otherwise, and with False, sessions step in lock-step through the protocols.
+    threads : int
+        Threads that play sessions at once in the compiled session loop (sessions are
+        independent; the results do not depend on it). 1 by default: an experiment that
+        spreads setups or sessions over processes already uses the cores.
 
     Returns
     -------
@@ -246,6 +278,10 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
         raise ValueError(f"callback_every must be a positive int, got {callback_every!r}")
     if callback is not None and not callable(callback):
         raise TypeError(f"callback must be callable, got {callback!r}")
+    if not isinstance(compiled, bool):
+        raise TypeError(f"compiled must be a bool, got {compiled!r}")
+    if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+        raise ValueError(f"threads must be a positive int, got {threads!r}")
     if reset_players:
         first.reset(B, rng)
         second.reset(B, rng)
@@ -254,6 +290,17 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     out_len = np.zeros((B, n_games), np.int64)
     out_term = np.zeros((B, n_games), np.bool_)
     states = game.reset(B, rng)
+    kernels = _session_kernels(game, first, second, rng, B) if compiled and callback is None \
+        else None
+    if kernels is not None:
+        bar = _progress_bar(progress, B * n_games, f"{_name(first)} vs {_name(second)}")
+        try:
+            _play_sessions(game, kernels, n_games, rng, states, out_ret, out_len, out_term,
+                           bar, int(threads))
+        finally:
+            if bar is not None:
+                bar.close()
+        return Outcomes(out_ret, out_len, out_term)
     t_game = np.zeros(B, np.int64)
     acc = np.zeros(B)
     games = np.zeros(B, np.int64)
@@ -293,6 +340,67 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
         bar.update(int(games.sum()) - done_before)
         bar.close()
     return Outcomes(out_ret, out_len, out_term)
+
+
+def _session_kernels(game, first, second, rng, n_sessions):
+    """Both players' :class:`haml._session_loop.PlayerKernel`, or None (lock-step)."""
+    if type(rng) is not SessionStreams or rng.buffer_size < 2 or first is second:
+        return None
+    kernels = []
+    for side, player in enumerate((first, second)):
+        form = getattr(player, "_session_kernel", None)
+        kernel = form(game, side, n_sessions) if form is not None else None
+        if kernel is None:
+            return None
+        kernels.append(kernel)
+    return kernels
+
+
+def _play_sessions(game, kernels, n_games, streams, states, out_ret, out_len, out_term,
+                   bar, threads):
+    """``play``'s loop, one session at a time (``haml/_session_loop.py``)."""
+    B = len(states)
+    handles = [loop.register_solver(k.solver) for k in kernels]
+    try:
+        args = [a for k, h in zip(kernels, handles, strict=True) for a in k.packed(h)]
+        initial_cdf = np.cumsum(game.initial_prob)
+        horizon = game.horizon or 0
+        n_steps = np.zeros(B, np.int64)
+        positions = np.zeros(B, np.int64)
+        buffers = [None] * B
+
+        def session(b):
+            buffers[b], position = streams._session_state(b)
+            n_steps[b], positions[b] = loop.run_session(
+                b, int(states[b]), streams.generators[b], buffers[b], position,
+                game.next_state, game.prob, game.reward, game.terminal, game.initial_state,
+                initial_cdf, horizon, n_games, out_ret, out_len, out_term, *args)
+
+        if threads == 1 or B == 1:
+            for b in range(B):
+                session(b)
+                if bar is not None:
+                    bar.update(n_games)
+        else:
+            from concurrent.futures import ThreadPoolExecutor, as_completed
+
+            with ThreadPoolExecutor(max_workers=min(threads, B)) as pool:
+                for future in as_completed([pool.submit(session, b) for b in range(B)]):
+                    future.result()
+                    if bar is not None:
+                        bar.update(n_games)
+        # a session that is done draws on while the others play, as in lock-step
+        draws = np.array([kernels[0].draws, kernels[1].draws, 1, 1], np.int64)
+        total = int(n_steps.max())
+        for b in range(B):
+            positions[b] = loop.idle(streams.generators[b], buffers[b], positions[b],
+                                     total - n_steps[b], draws)
+        final = {int(p) for p in positions}
+        if len(final) != 1:  # pragma: no cover - every session draws the same sizes
+            raise RuntimeError(f"sessions' streams out of step: positions {sorted(final)}")
+        streams._set_session_states(buffers, final.pop())
+    finally:
+        loop.release(handles)
 
 
 def _name(player) -> str:

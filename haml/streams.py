@@ -19,13 +19,24 @@ import math
 
 import numpy as np
 
-__all__ = ["SessionStreams", "spawn_generators"]
+__all__ = ["SessionStreams", "fill_random", "spawn_generators"]
 
 
 def spawn_generators(seed, n_sessions: int) -> list[np.random.Generator]:
     """``n_sessions`` independent Generators from one root seed (``SeedSequence.spawn``)."""
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     return [np.random.Generator(np.random.PCG64(child)) for child in root.spawn(n_sessions)]
+
+
+def fill_random(rng, out: np.ndarray) -> np.ndarray:
+    """``out[...] = rng.random(out.shape)``, in place where ``rng`` can (SessionStreams).
+
+    The same numbers as ``rng.random(out.shape)`` for a Generator and for SessionStreams.
+    """
+    if isinstance(rng, SessionStreams):
+        return rng.random(out.shape, out=out)
+    out[...] = rng.random(out.shape)
+    return out
 
 
 class SessionStreams:
@@ -74,8 +85,15 @@ class SessionStreams:
         """``B``."""
         return len(self.generators)
 
-    def random(self, size) -> np.ndarray:
-        """Uniforms in [0, 1) of shape ``size``; ``size[0]`` must be the number of sessions."""
+    def random(self, size, out: np.ndarray | None = None) -> np.ndarray:
+        """Uniforms in [0, 1) of shape ``size``; ``size[0]`` must be the number of sessions.
+
+        With ``out`` (a float64 array of shape ``size``, contiguous or not), the uniforms
+        are written there and ``out`` is returned: the same numbers, without a temporary
+        of the whole draw (a learner's initial Q at 1000 sessions is 300 MB).
+        """
+        if out is not None:
+            return self._random_into(size, out)
         p = self._position
         if p + 2 <= self.buffer_size:  # the hot paths: one or two values per session
             if size == self._one:
@@ -113,3 +131,38 @@ class SessionStreams:
             return self._buffer[p].copy() if len(size) == 1 else self._buffer[p].reshape(size)
         out = self._buffer[p:p + per_session].T.copy()
         return out if len(size) == 2 else out.reshape(size)
+
+    def _random_into(self, size, out):
+        if not isinstance(out, np.ndarray) or out.dtype != np.float64 or not out.flags.writeable:
+            raise TypeError(f"out must be a writeable float64 numpy array, got {out!r}")
+        shape = (int(size),) if isinstance(size, int | np.integer) else tuple(size)
+        if out.shape != shape:
+            raise ValueError(f"out must have the shape size={shape}, got {out.shape}")
+        if not shape or shape[0] != self._n:
+            raise ValueError(f"size must start with the number of sessions {self._n}, "
+                             f"got {shape}")
+        per_session = math.prod(shape[1:])
+        if per_session <= self.buffer_size:
+            out[...] = self.random(shape)
+            return out
+        scratch = None
+        for b, g in enumerate(self.generators):  # each session straight from its stream
+            if out[b].flags.c_contiguous:
+                g.random(out=out[b])
+                continue
+            if scratch is None:
+                scratch = np.empty(shape[1:])
+            g.random(out=scratch)
+            out[b] = scratch
+        return out
+
+    # -- for play()'s compiled session loop (haml/_session_loop.py) ----------------------
+    def _session_state(self, b: int) -> tuple[np.ndarray, int]:
+        """Session ``b``'s buffered uniforms (a copy) and the read position."""
+        return np.ascontiguousarray(self._buffer[:, b]), self._position
+
+    def _set_session_states(self, buffers, position: int) -> None:
+        """Put back every session's buffer (in batch order) and the shared position."""
+        for b, column in enumerate(buffers):
+            self._buffer[:, b] = column
+        self._position = int(position)

@@ -158,7 +158,7 @@ class PolicyHeuristic:
 
     def reset(self, q, rng=None) -> None:
         """Initialise H from the learner's initial ``q (B, S, A, O)`` (Table 2)."""
-        q = np.ascontiguousarray(q, dtype=np.float64)
+        q = np.asarray(q, dtype=np.float64)  # a learner's Q is a view: no copy of it
         if q.ndim != 4 or q.shape[1] != self.policy.shape[0] or q.shape[2] != self.n_actions:
             raise ValueError(f"q must be (B, {self.policy.shape[0]}, {self.n_actions}, O), "
                              f"got {q.shape}")

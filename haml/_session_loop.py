@@ -1,0 +1,314 @@
+"""The compiled session loop of :func:`haml.play.play`: one session at a time.
+
+``play`` steps all sessions of a batch in lock-step, one Python round per step. When every
+part is one of haml's own (the compiled game, :class:`~haml.play.UniformRandom`,
+:class:`~haml.play.FixedPolicy`, a :class:`~haml.learners.MinimaxLearner` whose act and
+observe already run compiled) and the random numbers come from
+:class:`~haml.streams.SessionStreams`, the same computation runs here instead: one
+compiled call per session plays all of its games.
+
+Nothing is computed differently. The loop calls the very kernels the lock-step path calls
+(``_step_one``, ``_epsilon_greedy_one``, ``_maxmin_one``, ``_simplex_game``,
+``_slice_update``, ``exponential_rate``), and it draws each session's uniforms from that
+session's Generator in the order and with the buffer rule of ``SessionStreams``; a session
+that is done keeps drawing what it would have drawn while idling in lock-step. So the
+outcomes, the learners' tables and step counts, and the streams' state afterwards are the
+same bits as the lock-step path gives (``tests/test_session_loop.py``).
+
+Why: sessions are independent, so one session's whole run can stay in the CPU's caches
+(its Q table is a few hundred kB) and pay no Python between steps. Lock-step pays a
+Python round per step (the batch of 30) and a trip to memory per session per step (the
+batch of 1000, whose tables do not fit in any cache). ``benchmarks/throughput.py``.
+
+A player takes part through ``_session_kernel(side, n_sessions) -> PlayerKernel or
+None``; None (the default for any other player) keeps ``play`` on the lock-step path,
+which takes any part that follows the protocols.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import attrs
+import numba
+import numpy as np
+
+from haml._kernels import _slice_update
+from haml.exploration import _epsilon_greedy_one
+from haml.game import _step_one, inverse_cdf
+from haml.schedules import exponential_rate
+from haml.solvers import _maxmin_one, _simplex_game, _simplex_work
+
+#: ``PlayerKernel.kind``
+UNIFORM, FIXED, LEARNER = 0, 1, 2
+
+# positions in PlayerKernel.ints and .floats
+_KIND, _A, _O, _SOLVER, _PIVOTS, _RATE, _HEURISTIC, _HANDLE, _PER_SESSION = range(9)
+_EPSILON, _XI, _TOL, _GAMMA, _R0, _R1 = range(6)
+
+_EMPTY_I1 = np.zeros(0, np.int64)
+_EMPTY_F3 = np.zeros((0, 0, 0))
+
+
+@attrs.frozen
+class PlayerKernel:
+    """A player as the compiled loop sees it (built by the player's ``_session_kernel``).
+
+    ``kind``: :data:`UNIFORM` (``n_actions``), :data:`FIXED` (``probabilities``) or
+    :data:`LEARNER` (a Minimax-Q learner's table and parameters; ``solver`` is the solver
+    object that resolves, or raises on, the rare compiled solve that fails).
+    """
+
+    kind: int
+    n_actions: int
+    other_actions: int = 0
+    probabilities: np.ndarray = attrs.field(default=_EMPTY_F3, eq=False)
+    per_session: bool = False
+    table: np.ndarray = attrs.field(default=_EMPTY_F3, eq=False)
+    steps: np.ndarray = attrs.field(default=_EMPTY_I1, eq=False)
+    role: np.ndarray = attrs.field(default=_EMPTY_I1, eq=False)
+    policy: np.ndarray = attrs.field(default=_EMPTY_I1, eq=False)
+    margins: np.ndarray = attrs.field(default=_EMPTY_F3, eq=False)
+    heuristic: bool = False
+    epsilon: float = 0.0
+    xi: float = 0.0
+    solver_code: int = 0
+    tol: float = 0.0
+    max_pivots: int = 0
+    discount: float = 0.0
+    rate: tuple = (0, 0.0, 1.0)
+    solver: object = None
+
+    @property
+    def draws(self) -> int:
+        """Uniforms drawn per session per step by the player's act."""
+        return 2 if self.kind == LEARNER else 1
+
+    @property
+    def learns(self) -> bool:
+        """Whether it is handed transitions."""
+        return self.kind == LEARNER
+
+    def packed(self, handle: int):
+        """The arguments of the compiled loop for this player."""
+        ints = np.array([self.kind, self.n_actions, self.other_actions, self.solver_code,
+                         self.max_pivots, self.rate[0], int(self.heuristic), handle,
+                         int(self.per_session)], np.int64)
+        floats = np.array([self.epsilon, self.xi, self.tol, self.discount, self.rate[1],
+                           self.rate[2]], np.float64)
+        return (ints, floats, self.table, self.steps, self.role, self.policy, self.margins,
+                np.ascontiguousarray(self.probabilities, np.float64))
+
+
+# -- the rare failed compiled solve: the solver object decides, as in lock-step ----------
+
+_SOLVERS: dict[int, object] = {}
+_HANDLES = itertools.count()
+
+
+def register_solver(solver) -> int:
+    """A handle under which the compiled loop reaches ``solver`` (see :func:`release`)."""
+    handle = next(_HANDLES)
+    _SOLVERS[handle] = solver
+    return handle
+
+
+def release(handles) -> None:
+    """Forget the solvers of ``handles``."""
+    for h in handles:
+        _SOLVERS.pop(h, None)
+
+
+def _solve_with_object(handle, m):
+    value, strategy = _SOLVERS[handle].solve(m)
+    return float(value[0]), np.ascontiguousarray(strategy[0], dtype=np.float64)
+
+
+# -- the loop -------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _refill(gen, buf):
+    """A fresh buffer of uniforms from the session's Generator (``SessionStreams``'s refill)."""
+    for i in range(buf.shape[0]):
+        buf[i] = gen.random()
+
+
+@numba.njit(cache=True, inline="always")
+def _take(gen, buf, p, n):
+    """``(index, next position)`` of ``n`` uniforms, by the rule of ``SessionStreams.random``:
+    a draw that does not fit in what is left of the buffer gets a fresh buffer."""
+    if p + n > buf.shape[0]:
+        _refill(gen, buf)
+        p = 0
+    return p, p + n
+
+
+@numba.njit(cache=True)
+def _fallback(handle, m3, strategy):
+    """The solver object's answer for ``m3[0]`` (it resolves the failure or raises)."""
+    with numba.objmode(v="float64", st="float64[:]"):
+        v, st = _solve_with_object(handle, m3)
+    for a in range(strategy.shape[0]):
+        strategy[a] = st[a]
+    return v
+
+
+@numba.njit(cache=True, inline="always")
+def _solve(ints, floats, m3, work, basis, strategy):
+    """Value of ``m3[0]`` into ``strategy``, by the learner's compiled solver, or by its
+    solver object when the compiled solve fails (which raises or resolves it)."""
+    A, O = m3.shape[1], m3.shape[2]
+    if ints[_SOLVER] == 0:
+        value, arg, finite = _maxmin_one(m3.reshape(A * O), A, O)
+        for a in range(A):
+            strategy[a] = 0.0
+        strategy[arg] = 1.0
+        if finite:
+            return value
+    else:
+        code, value = _simplex_game(m3, 0, floats[_TOL], ints[_PIVOTS], work, basis, strategy)
+        if code == 0:
+            return value
+    return _fallback(ints[_HANDLE], m3, strategy)
+
+
+@numba.njit(cache=True, inline="always")
+def _uniform(n_actions, u):
+    """A uniform action from one uniform (``UniformRandom.act``)."""
+    a = int(u * n_actions)
+    return a if a < n_actions else n_actions - 1
+
+
+@numba.njit(cache=True)
+def _act(ints, floats, table, policy, margins, probs, b, s, u0, u1, m3, work, basis,
+         strategy):
+    """The action of a fixed policy or a learner in state ``s`` of session ``b`` (eq. 5 and
+    eq. 4 for a learner) from its uniforms of the step, ``u0`` (and ``u1``).
+
+    Not inlined into the loop: two inlined copies made the loop's machine code slower by
+    a third (measured), the uniform player is inlined instead."""
+    A = ints[_A]
+    if ints[_KIND] == FIXED:
+        return _epsilon_greedy_one(probs[b if ints[_PER_SESSION] else 0, s], 0.0, 1.0, u0)
+    O = ints[_O]
+    c = A * O
+    if ints[_HEURISTIC] and policy[s] >= 0:  # eq. 5: the maximin strategy of Q + xi H
+        mf = m3.reshape(c)
+        for i in range(c):
+            mf[i] = table[b, s, i]
+        h = policy[s] * O
+        xi = floats[_XI]
+        for o in range(O):
+            mf[h + o] += xi * margins[b, s, o]
+        _solve(ints, floats, m3, work, basis, strategy)
+        return _epsilon_greedy_one(strategy, floats[_EPSILON], u0, u1)
+    # no suggestion: the scores are Q, whose maximin strategy every update keeps
+    return _epsilon_greedy_one(table[b, s, c + 1:c + 1 + A], floats[_EPSILON], u0, u1)
+
+
+@numba.njit(cache=True, inline="always")
+def _observe(ints, floats, log_r1, table, n_steps, role, b, s, a, o, r, s2, terminal, m3,
+             work, basis, strategy):
+    """Table 1 for session ``b``, whose learner has taken ``n_steps`` steps: update Q,
+    re-solve the state, store V and pi."""
+    A, O = ints[_A], ints[_O]
+    c = A * O
+    rate = ints[_RATE]
+    alpha = floats[_R0] if rate == 0 else exponential_rate(floats[_R0], log_r1, n_steps)
+    target = r if terminal else r + floats[_GAMMA] * table[b, s2, c]
+    _slice_update(table, A, O, role, b, s, a, o, target, alpha)
+    mf = m3.reshape(c)
+    for i in range(c):
+        mf[i] = table[b, s, i]
+    value = _solve(ints, floats, m3, work, basis, strategy)
+    table[b, s, c] = value
+    for j in range(A):
+        table[b, s, c + 1 + j] = strategy[j]
+
+
+@numba.njit(cache=True, nogil=True)
+def run_session(b, s, gen, buf, p, next_state, prob, reward, terminal, initial_state,
+                initial_cdf, horizon, n_games, out_ret, out_len, out_term,
+                i1, f1, t1, st1, ro1, po1, ma1, pr1,
+                i2, f2, t2, st2, ro2, po2, ma2, pr2):
+    """Play session ``b`` from state ``s`` until it has played ``n_games`` games.
+
+    The step is ``play``'s: both players act, the game steps, a learner observes (the
+    second player with its own action first and the reward negated), the game's length
+    and return are booked, a new game starts where one ended. ``buf`` holds the session's
+    buffered uniforms, read from position ``p``. Returns the steps taken and the position.
+    """
+    work1, basis1 = _simplex_work(max(i1[_A], 1), max(i1[_O], 1))
+    work2, basis2 = _simplex_work(max(i2[_A], 1), max(i2[_O], 1))
+    m31 = np.empty((1, max(i1[_A], 1), max(i1[_O], 1)))
+    m32 = np.empty((1, max(i2[_A], 1), max(i2[_O], 1)))
+    strat1 = np.empty(max(i1[_A], 1))
+    strat2 = np.empty(max(i2[_A], 1))
+    log1 = np.log(f1[_R1])
+    log2 = np.log(f2[_R1])
+    d1 = 2 if i1[_KIND] == LEARNER else 1
+    d2 = 2 if i2[_KIND] == LEARNER else 1
+    # the learners' step counts, kept here (no writes to memory shared with other sessions)
+    c1 = st1[b] if i1[_KIND] == LEARNER else 0
+    c2 = st2[b] if i2[_KIND] == LEARNER else 0
+    t_game = 0
+    acc = 0.0
+    g = 0
+    n_steps = 0
+    while g < n_games:
+        # the step's uniforms in lock-step's order: each act, the step, a new game's state
+        k, p = _take(gen, buf, p, d1)
+        x0, x1 = buf[k], buf[k + d1 - 1]
+        k, p = _take(gen, buf, p, d2)
+        y0, y1 = buf[k], buf[k + d2 - 1]
+        k, p = _take(gen, buf, p, 1)
+        u_step = buf[k]
+        k, p = _take(gen, buf, p, 1)
+        u_reset = buf[k]
+        if i1[_KIND] == UNIFORM:
+            a = _uniform(i1[_A], x0)
+        else:
+            a = _act(i1, f1, t1, po1, ma1, pr1, b, s, x0, x1, m31, work1, basis1, strat1)
+        if i2[_KIND] == UNIFORM:
+            o = _uniform(i2[_A], y0)
+        else:
+            o = _act(i2, f2, t2, po2, ma2, pr2, b, s, y0, y1, m32, work2, basis2, strat2)
+        s2, r, term = _step_one(next_state, prob, reward, terminal, s, a, o, u_step)
+        t_game += 1
+        truncated = (not term) and horizon > 0 and t_game >= horizon
+        if i1[_KIND] == LEARNER:
+            _observe(i1, f1, log1, t1, c1, ro1, b, s, a, o, r, s2, term, m31, work1,
+                     basis1, strat1)
+            c1 += 1
+        if i2[_KIND] == LEARNER:
+            _observe(i2, f2, log2, t2, c2, ro2, b, s, o, a, -r, s2, term, m32, work2,
+                     basis2, strat2)
+            c2 += 1
+        acc += r
+        if term or truncated:
+            out_ret[b, g] = acc
+            out_len[b, g] = t_game
+            out_term[b, g] = term
+            g += 1
+            acc = 0.0
+            t_game = 0
+            s = initial_state[inverse_cdf(initial_cdf, u_reset)]
+        else:
+            s = s2
+        n_steps += 1
+    if i1[_KIND] == LEARNER:
+        st1[b] = c1
+    if i2[_KIND] == LEARNER:
+        st2[b] = c2
+    return n_steps, p
+
+
+@numba.njit(cache=True, nogil=True)
+def idle(gen, buf, p, n_steps, draws):
+    """Draw what a finished session draws in ``n_steps`` steps of lock-step idling;
+    returns the position."""
+    for _ in range(n_steps):
+        for n in draws:
+            _, p = _take(gen, buf, p, n)
+    return p

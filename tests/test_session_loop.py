@@ -1,0 +1,250 @@
+"""play()'s compiled session loop (haml/_session_loop.py) against the lock-step path.
+
+The loop plays one session at a time in one compiled call. It must give the same bits as
+lock-step: the outcomes, every learner's Q, V, pi and step count, and the streams' state
+afterwards (the next numbers drawn). Each case below runs both paths from the same seed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from games.random_games import random_game
+from games.soccer import soccer
+from haml import _session_loop as loop
+from haml import play as play_module
+from haml.exploration import Boltzmann, EpsilonGreedy, Greedy
+from haml.learners import MinimaxLearner, hammq, minimax_q
+from haml.play import FixedPolicy, UniformRandom, play
+from haml.schedules import Constant, ExponentialDecay, Harmonic
+from haml.solvers import Simplex
+from haml.streams import SessionStreams, fill_random
+from heuristics.policy import PolicyHeuristic
+from heuristics.soccer import soccer_heuristic_policy
+
+
+def _snapshot(outcomes, players, rng, n_sessions):
+    out = [outcomes.returns, outcomes.lengths, outcomes.terminated]
+    for p in players:
+        if isinstance(p, MinimaxLearner):
+            out += [p.table.copy(), p.steps.copy()]
+    out.append(rng.random((n_sessions, 3)))  # where the streams stand afterwards
+    return out
+
+
+def _both_paths(game, make_players, n_games=25, n_sessions=3, seed=1, buffer_size=4096,
+                rounds=1, **options):
+    """Snapshots of the lock-step and the compiled loop, and whether the loop was used."""
+    runs, used = [], []
+    for compiled in (False, True):
+        first, second = make_players()
+        rng = SessionStreams.from_seed(seed, n_sessions, buffer_size)
+        for k in range(rounds):  # later rounds continue learning
+            outcomes = play(game, first, second, n_games, rng, progress=False,
+                            compiled=compiled, reset_players=k == 0, **options)
+        used.append(play_module._session_kernels(game, first, second, rng, n_sessions)
+                    is not None)
+        runs.append(_snapshot(outcomes, (first, second), rng, n_sessions))
+    return runs, used[1]
+
+
+def _assert_same(runs):
+    assert len(runs[0]) == len(runs[1])
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def _heuristic(game, player=0, **options):
+    return PolicyHeuristic.for_game(game, soccer_heuristic_policy(game, player), **options)
+
+
+CASES = {
+    "hammq vs random": lambda g: (hammq(g, _heuristic(g)), UniformRandom.for_game(g, 1)),
+    "minimax-q vs minimax-q": lambda g: (minimax_q(g), minimax_q(g, player=1)),
+    "random vs hammq (second)": lambda g: (UniformRandom.for_game(g, 0),
+                                           hammq(g, _heuristic(g, 1), player=1)),
+    "greedy, xi 2.5": lambda g: (hammq(g, _heuristic(g), xi=2.5, exploration=Greedy()),
+                                 UniformRandom.for_game(g, 1)),
+    "xi 0": lambda g: (hammq(g, _heuristic(g), xi=0.0), UniformRandom.for_game(g, 1)),
+    "epsilon 0.6, constant rate, q_init": lambda g: (
+        minimax_q(g, exploration=EpsilonGreedy(0.6), learning_rate=0.3, q_init=(-2.0, 5.0),
+                  discount=0.5),
+        hammq(g, _heuristic(g, 1, eta=3.0), player=1,
+              learning_rate=ExponentialDecay(0.8, 0.999))),
+}
+
+
+@pytest.mark.parametrize("moves", ["alternating", "simultaneous"])
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_compiled_loop_gives_the_bits_of_lock_step(moves, case):
+    game = soccer(moves=moves)
+    runs, used = _both_paths(game, lambda: CASES[case](game))
+    assert used
+    _assert_same(runs)
+
+
+def test_continued_learning_and_small_buffers_match():
+    """Two rounds of play (reset_players=False in the second), a buffer of 7 uniforms
+    (refills within a step, leftovers dropped) and per-session fixed policies."""
+    game = soccer()
+    policy = np.random.default_rng(3).dirichlet(np.ones(5), size=(4, game.n_states))
+    runs, used = _both_paths(
+        game, lambda: (hammq(game, _heuristic(game)), FixedPolicy(policy)), n_sessions=4,
+        buffer_size=7, rounds=2)
+    assert used
+    _assert_same(runs)
+    shared = np.full((game.n_states, 5), 0.2)
+    runs, used = _both_paths(game, lambda: (FixedPolicy(shared), minimax_q(game, player=1)))
+    assert used
+    _assert_same(runs)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31), movers=st.sampled_from(["alternating", "simultaneous",
+                                                           "mixed"]),
+       n_outcomes=st.integers(1, 3), horizon=st.sampled_from([None, 1, 4]),
+       n_sessions=st.integers(1, 4))
+def test_compiled_loop_matches_on_random_games(seed, movers, n_outcomes, horizon, n_sessions):
+    """Stochastic games, every mover kind, horizons that truncate (Simplex where both move;
+    a mixed game has two solvers, so its learner stays on the lock-step path)."""
+    game = random_game(np.random.default_rng(seed), n_states=6, n_actions=(3, 2),
+                       n_outcomes=n_outcomes, movers=movers, horizon=horizon,
+                       terminal_probability=0.2)
+    runs, used = _both_paths(game, lambda: (minimax_q(game), minimax_q(game, player=1)),
+                             n_games=8, n_sessions=n_sessions, seed=seed % 1000)
+    assert used == (movers != "mixed")
+    _assert_same(runs)
+
+
+def test_failed_compiled_solves_go_to_the_solver_object():
+    """max_pivots=1 fails most compiled LP solves; the solver object resolves them exactly,
+    called from inside the loop, with the same results as lock-step."""
+    game = soccer(moves="simultaneous")
+    runs, used = _both_paths(game, lambda: (
+        MinimaxLearner(game, heuristic=_heuristic(game), solvers={"both": Simplex(max_pivots=1)}),
+        UniformRandom(5)), n_games=3, n_sessions=2)
+    assert used
+    _assert_same(runs)
+
+
+def test_solver_errors_raise_from_inside_the_loop():
+    game = soccer(moves="simultaneous")
+    learner = MinimaxLearner(game, solvers={"both": Simplex(max_pivots=1, exact_fallback=False)})
+    with pytest.raises(Exception, match="Simplex failed"):
+        play(game, learner, UniformRandom(5), 3, SessionStreams.from_seed(0, 2), progress=False)
+    learner = minimax_q(soccer())
+    rng = SessionStreams.from_seed(0, 2)
+    learner.reset(2, rng)
+    learner.q[:] = np.nan  # a Q that no solver can take
+    with pytest.raises(ValueError, match="finite"):
+        play(soccer(), learner, UniformRandom(5), 3, rng, reset_players=False, progress=False)
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threads_do_not_change_results(threads):
+    game = soccer()
+    runs = []
+    for n in (1, threads):
+        learner = hammq(game, _heuristic(game))
+        rng = SessionStreams.from_seed(8, 5)
+        out = play(game, learner, UniformRandom(5), 20, rng, progress=False, threads=n)
+        runs.append(_snapshot(out, (learner,), rng, 5))
+    _assert_same(runs)
+
+
+def test_the_loop_runs_only_when_every_part_allows(monkeypatch):
+    game = soccer()
+
+    def loop_used(first, second, rng=None, **options):
+        calls = []
+        real = loop.run_session
+
+        def spy(*args):
+            calls.append(1)
+            return real(*args)
+
+        monkeypatch.setattr(loop, "run_session", spy)
+        play(game, first, second, 2, rng or SessionStreams.from_seed(0, 2), n_sessions=2,
+             progress=False, **options)
+        monkeypatch.setattr(loop, "run_session", real)
+        return bool(calls)
+
+    random = UniformRandom(5)
+    assert loop_used(minimax_q(game), random)
+    assert not loop_used(minimax_q(game), random, compiled=False)
+    assert not loop_used(minimax_q(game), random, callback=lambda *a: None)
+    assert not loop_used(minimax_q(game), random, rng=np.random.default_rng(0))
+    assert not loop_used(minimax_q(game), random, rng=SessionStreams.from_seed(0, 2, 1))
+    assert not loop_used(minimax_q(game, compiled=False), random)
+    assert not loop_used(minimax_q(game, exploration=Boltzmann(1.0)), random)
+    assert not loop_used(minimax_q(game, exploration=EpsilonGreedy(Harmonic(1.0))), random)
+    assert not loop_used(minimax_q(game, learning_rate=Harmonic(1.0)), random)
+    assert loop_used(minimax_q(game, solvers=Simplex()), random)  # one solver everywhere
+    assert not loop_used(hammq(game, _heuristic(game, q_source="current")), random)
+    assert not loop_used(hammq(game, _heuristic(game), xi=ExponentialDecay(1.0, 0.5)), random)
+    assert not loop_used(minimax_q(game, trace_decay=0.5), random)
+    assert not loop_used(minimax_q(game), UniformRandom(4))  # not this game's actions
+    learner = minimax_q(game)
+    assert not loop_used(learner, learner)  # one learner on both sides shares its table
+    assert not loop_used(minimax_q(game, player=1), minimax_q(game))  # sides swapped
+
+
+def test_lock_step_fallback_still_gives_results():
+    """A part the loop does not take (Boltzmann) plays on the lock-step path."""
+    game = soccer()
+    learner = minimax_q(game, exploration=Boltzmann(Constant(50.0)))
+    out = play(game, learner, UniformRandom(5), 5, SessionStreams.from_seed(0, 2),
+               progress=False)
+    assert out.lengths.shape == (2, 5) and np.all(out.lengths > 0)
+
+
+def test_play_options_are_checked():
+    game = soccer()
+    with pytest.raises(TypeError, match="compiled"):
+        play(game, minimax_q(game), UniformRandom(5), 1, SessionStreams.from_seed(0, 1),
+             compiled="yes")
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="threads"):
+            play(game, minimax_q(game), UniformRandom(5), 1, SessionStreams.from_seed(0, 1),
+                 threads=bad)
+
+
+def test_reset_refresh_in_place_matches_the_solver_objects():
+    """The learner's reset solves V and pi in one compiled pass over its table; the
+    step-by-step path solves a copy with the solver objects: the same table."""
+    for moves in ("alternating", "simultaneous"):
+        game = soccer(moves=moves)
+        tables = []
+        for compiled in (True, False):
+            learner = minimax_q(game, compiled=compiled)
+            learner.reset(3, SessionStreams.from_seed(4, 3))
+            tables.append(learner.table)
+        np.testing.assert_array_equal(*tables)
+
+
+@pytest.mark.parametrize("shape", [(3, 5), (3, 4, 2000)])
+def test_session_streams_fill_out_gives_the_same_numbers(shape):
+    """``random(size, out=...)`` (buffered and direct draws; contiguous and strided out)."""
+    want = SessionStreams.from_seed(2, 3, buffer_size=64).random(shape)
+    for layout in ("contiguous", "strided"):
+        rng = SessionStreams.from_seed(2, 3, buffer_size=64)
+        base = np.zeros((*shape[:-1], shape[-1] + 3))
+        out = np.zeros(shape) if layout == "contiguous" else base[..., :shape[-1]]
+        assert rng.random(shape, out=out) is out
+        np.testing.assert_array_equal(out, want)
+    g = np.random.default_rng(5)
+    out = fill_random(g, np.zeros(shape))
+    np.testing.assert_array_equal(out, np.random.default_rng(5).random(shape))
+
+
+def test_session_streams_out_is_checked():
+    rng = SessionStreams.from_seed(0, 2)
+    with pytest.raises(ValueError, match="shape"):
+        rng.random((2, 3), out=np.zeros((2, 4)))
+    with pytest.raises(TypeError, match="float64"):
+        rng.random((2, 3), out=np.zeros((2, 3), np.float32))
+    with pytest.raises(ValueError, match="number of sessions"):
+        rng.random((3, 3), out=np.zeros((3, 3)))

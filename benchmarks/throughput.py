@@ -1,15 +1,19 @@
 """Session-steps per second of HAMMQ against a uniform random opponent on soccer.
 
-For each batch size B, plays whole games with haml's composable parts (the learner, the
-heuristic, the random player, the compiled game and ``haml.play``) and prints one JSON
-line ``{"sessions": B, "moves": ..., "session_steps_per_s": x}``. A session-step is one
-step of one session that is still playing (idle sessions are not counted).
+For each batch size B and thread count, plays whole games with haml's composable parts
+(the learner, the heuristic, the random player, the compiled game and ``haml.play``) and
+prints one JSON line ``{"sessions": B, "moves": ..., "threads": n,
+"session_steps_per_s": x, ...}``. A session-step is one step of one session that is
+still playing (idle sessions are not counted). The time includes the players' reset;
+``play_only_session_steps_per_s`` leaves it out. ``threads`` is ``play(threads=...)``:
+the reference loop uses one core.
 
 With ``--reference PATH`` (default: ../shared/bench/reference_loop.py when it exists),
 the reference compiled loop runs in the same process run, and each line gains the ratio
 ``haml / reference``: compare ratios, not absolute figures (the machine is shared).
 
 Run:  python benchmarks/throughput.py [--sessions 1 30 1000] [--moves alternating]
+          [--threads 1 2]
 """
 
 from __future__ import annotations
@@ -36,23 +40,36 @@ from heuristics.soccer import soccer_heuristic_policy  # noqa: E402
 DEFAULT_REFERENCE = ROOT.parent / "shared" / "bench" / "reference_loop.py"
 
 
-def measure(n_sessions: int, moves: str, min_steps: int, seed: int = 0) -> dict:
-    """Session-steps per second of HAMMQ vs random at ``n_sessions`` sessions."""
+def measure(n_sessions: int, moves: str, min_steps: int, threads: int = 1,
+            seed: int = 0) -> dict:
+    """Session-steps per second of HAMMQ vs random at ``n_sessions`` sessions.
+
+    Timed: ``play`` with the players' reset (Q of every session drawn, V and pi solved),
+    as the reference times its own start of every session. ``play_only`` leaves the reset
+    out.
+    """
     game = soccer(moves=moves)
     learner = hammq(game, PolicyHeuristic.for_game(game, soccer_heuristic_policy(game, 0)))
     opponent = UniformRandom.for_game(game, 1)
-    play(game, learner, opponent, 2, SessionStreams.from_seed(seed, n_sessions),
+    play(game, learner, opponent, 2, SessionStreams.from_seed(seed, min(n_sessions, 2)),
          progress=False)  # compile, or load numba's on-disk cache
-    # whole sessions of the paper's size (5000 games) where affordable; at least 150 games
-    # so that the learners' start-up (Q of every session) is a small part of the time
-    n_games = int(np.clip(min_steps // (n_sessions * 30), 150, 5000))
+    # whole sessions of the paper's size (5000 games) where affordable, and at least the
+    # reference's own 1000 games per session (its 100 matches x 10 games), so that both
+    # pay the start of a session in the same proportion
+    n_games = int(np.clip(min_steps // (n_sessions * 30), 1000, 5000))
     rng = SessionStreams.from_seed(seed, n_sessions)
     t0 = time.perf_counter()
-    outcomes = play(game, learner, opponent, n_games, rng, progress=False)
-    seconds = time.perf_counter() - t0
+    learner.reset(n_sessions, rng)
+    opponent.reset(n_sessions, rng)
+    t1 = time.perf_counter()
+    outcomes = play(game, learner, opponent, n_games, rng, progress=False,
+                    reset_players=False, threads=threads)
+    t2 = time.perf_counter()
     steps = int(outcomes.lengths.sum())
-    return {"sessions": n_sessions, "moves": moves, "session_steps_per_s": steps / seconds,
-            "steps": steps, "seconds": seconds}
+    return {"sessions": n_sessions, "moves": moves, "threads": threads,
+            "session_steps_per_s": steps / (t2 - t0), "steps": steps, "games": n_games,
+            "seconds": t2 - t0, "reset_seconds": t1 - t0,
+            "play_only_session_steps_per_s": steps / (t2 - t1)}
 
 
 def reference(path: Path) -> float | None:
@@ -71,7 +88,9 @@ def main() -> None:
                         choices=["alternating", "simultaneous"])
     parser.add_argument("--min-steps", type=int, default=4_500_000,
                         help="about this many session-steps per measurement (5000 games per "
-                             "session at most, 150 at least)")
+                             "session at most, 1000 at least)")
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2],
+                        help="threads of play's compiled session loop (play(threads=...))")
     parser.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE)
     args = parser.parse_args()
     ref = reference(args.reference)
@@ -79,10 +98,11 @@ def main() -> None:
         print(json.dumps({"reference_session_steps_per_s": ref}))
     for moves in args.moves:
         for b in args.sessions:
-            row = measure(b, moves, min_steps=args.min_steps)
-            if ref is not None:
-                row["ratio_to_reference"] = row["session_steps_per_s"] / ref
-            print(json.dumps(row), flush=True)
+            for threads in args.threads:
+                row = measure(b, moves, min_steps=args.min_steps, threads=threads)
+                if ref is not None:
+                    row["ratio_to_reference"] = row["session_steps_per_s"] / ref
+                print(json.dumps(row), flush=True)
     if ref is not None:
         print(json.dumps({"reference_session_steps_per_s": reference(args.reference)}))
 

@@ -13,7 +13,7 @@ the reference compiled loop runs in the same process run, and each line gains th
 ``haml / reference``: compare ratios, not absolute figures (the machine is shared).
 
 Run:  python benchmarks/throughput.py [--sessions 1 30 1000] [--moves alternating]
-          [--threads 1 2]
+          [--threads 1 2] [--lock-step]
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ DEFAULT_REFERENCE = ROOT.parent / "shared" / "bench" / "reference_loop.py"
 
 
 def measure(n_sessions: int, moves: str, min_steps: int, threads: int = 1,
-            seed: int = 0) -> dict:
+            seed: int = 0, compiled: bool = True) -> dict:
     """Session-steps per second of HAMMQ vs random at ``n_sessions`` sessions.
 
     Timed: ``play`` with the players' reset (Q of every session drawn, V and pi solved),
@@ -63,10 +63,11 @@ def measure(n_sessions: int, moves: str, min_steps: int, threads: int = 1,
     opponent.reset(n_sessions, rng)
     t1 = time.perf_counter()
     outcomes = play(game, learner, opponent, n_games, rng, progress=False,
-                    reset_players=False, threads=threads)
+                    reset_players=False, threads=threads, compiled=compiled)
     t2 = time.perf_counter()
     steps = int(outcomes.lengths.sum())
     return {"sessions": n_sessions, "moves": moves, "threads": threads,
+            "path": "session loop" if compiled else "lock-step",
             "session_steps_per_s": steps / (t2 - t0), "steps": steps, "games": n_games,
             "seconds": t2 - t0, "reset_seconds": t1 - t0,
             "play_only_session_steps_per_s": steps / (t2 - t1)}
@@ -92,14 +93,21 @@ def main() -> None:
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2],
                         help="threads of play's compiled session loop (play(threads=...))")
     parser.add_argument("--reference", type=Path, default=DEFAULT_REFERENCE)
+    parser.add_argument("--lock-step", action="store_true",
+                        help="also measure play(compiled=False), the lock-step path (one "
+                             "thread)")
     args = parser.parse_args()
     ref = reference(args.reference)
     if ref is not None:
         print(json.dumps({"reference_session_steps_per_s": ref}))
     for moves in args.moves:
         for b in args.sessions:
-            for threads in args.threads:
-                row = measure(b, moves, min_steps=args.min_steps, threads=threads)
+            runs = [(threads, True) for threads in args.threads]
+            if args.lock_step:
+                runs.append((1, False))
+            for threads, compiled in runs:
+                row = measure(b, moves, min_steps=args.min_steps, threads=threads,
+                              compiled=compiled)
                 if ref is not None:
                     row["ratio_to_reference"] = row["session_steps_per_s"] / ref
                 print(json.dumps(row), flush=True)

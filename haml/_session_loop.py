@@ -20,9 +20,9 @@ Why: sessions are independent, so one session's whole run can stay in the CPU's 
 Python round per step (the batch of 30) and a trip to memory per session per step (the
 batch of 1000, whose tables do not fit in any cache). ``benchmarks/throughput.py``.
 
-A player takes part through ``_session_kernel(side, n_sessions) -> PlayerKernel or
-None``; None (the default for any other player) keeps ``play`` on the lock-step path,
-which takes any part that follows the protocols.
+A player takes part through ``_session_kernel(game, side, n_sessions) -> PlayerKernel or
+None``; None (or no such method, as for any other player) keeps ``play`` on the
+lock-step path, which takes any part that follows the protocols.
 """
 
 from __future__ import annotations

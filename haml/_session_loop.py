@@ -218,6 +218,14 @@ def _observe(ints, floats, log_r1, table, n_steps, role, b, s, a, o, r, s2, term
     alpha = floats[_R0] if rate == 0 else exponential_rate(floats[_R0], log_r1, n_steps)
     target = r if terminal else r + floats[_GAMMA] * table[b, s2, c]
     _slice_update(table, A, O, role, b, s, a, o, target, alpha)
+    if ints[_SOLVER] == 0:  # eq. 3 straight from the table row, no copy
+        value, arg, finite = _maxmin_one(table[b, s], A, O)
+        if finite:
+            table[b, s, c] = value
+            for j in range(A):
+                table[b, s, c + 1 + j] = 0.0
+            table[b, s, c + 1 + arg] = 1.0
+            return
     mf = m3.reshape(c)
     for i in range(c):
         mf[i] = table[b, s, i]

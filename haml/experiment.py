@@ -166,11 +166,12 @@ def _atomic_write(path: Path, write) -> None:
         raise
 
 
-def run_sessions(setup: Setup, start: int, stop: int, progress=False
+def run_sessions(setup: Setup, start: int, stop: int, progress=False, threads: int = 1
                  ) -> tuple[Outcomes, dict]:
     """Play sessions ``start .. stop-1`` of ``setup`` as one batch, each with its own stream.
 
-    Returns the outcomes and the recorder's arrays (empty without a recorder).
+    ``threads`` is :func:`haml.play.play`'s. Returns the outcomes and the recorder's
+    arrays (empty without a recorder).
     """
     if not 0 <= start < stop <= setup.n_sessions:
         raise ValueError(f"sessions [{start}, {stop}) are not within [0, {setup.n_sessions})")
@@ -181,15 +182,16 @@ def run_sessions(setup: Setup, start: int, stop: int, progress=False
     first: Player = setup.first(game, 0)
     second: Player = setup.second(game, 1)
     if setup.recorder is None:
-        return play(game, first, second, setup.n_games, rng, progress=progress), {}
+        return play(game, first, second, setup.n_games, rng, progress=progress,
+                    threads=threads), {}
     recorder = setup.recorder(game, stop - start, setup.n_games)
     outcomes = play(game, first, second, setup.n_games, rng, progress=progress,
-                    callback=recorder, callback_every=recorder.every)
+                    callback=recorder, callback_every=recorder.every, threads=threads)
     return outcomes, recorder.arrays()
 
 
 def run(setup: Setup, *, executor: Executor | None = None, sessions_per_task: int | None = None,
-        progress=None) -> Results:
+        progress=None, threads: int = 1) -> Results:
     """Play every session of ``setup``; in one batch here, or in tasks on ``executor``.
 
     Parameters
@@ -202,6 +204,9 @@ def run(setup: Setup, *, executor: Executor | None = None, sessions_per_task: in
         Sessions per task (batch); default all in one task.
     progress : bool or None
         A progress bar when running here (None: only on a terminal).
+    threads : int
+        Sessions played at once on threads within each task (:func:`haml.play.play`); the
+        results do not depend on it.
 
     The outcomes are the same whatever the executor and the grouping of sessions.
     """
@@ -214,9 +219,10 @@ def run(setup: Setup, *, executor: Executor | None = None, sessions_per_task: in
     bounds = [(i, min(i + size, n)) for i in range(0, n, size)]
     t0 = time.perf_counter()
     if executor is None:
-        parts = [run_sessions(setup, a, b, progress) for a, b in bounds]
+        parts = [run_sessions(setup, a, b, progress, threads) for a, b in bounds]
     else:
-        futures = [executor.submit(run_sessions, setup, a, b) for a, b in bounds]
+        futures = [executor.submit(run_sessions, setup, a, b, False, threads)
+                   for a, b in bounds]
         parts = [f.result() for f in futures]
     records = {key: np.concatenate([p[1][key] for p in parts]) for key in parts[0][1]}
     return Results(setup.config(), Outcomes.concatenate(p[0] for p in parts),

@@ -135,7 +135,8 @@ def test_results_do_not_depend_on_grouping_or_executor(tmp_path):
     split = run(setup, sessions_per_task=3)
     with ThreadPoolExecutor(2) as pool:
         pooled = run(setup, executor=pool, sessions_per_task=1)
-    for other in (split, pooled):
+    threaded = run(setup, threads=3)
+    for other in (split, pooled, threaded):
         np.testing.assert_array_equal(whole.outcomes.returns, other.outcomes.returns)
         np.testing.assert_array_equal(whole.outcomes.lengths, other.outcomes.lengths)
     path = whole.save(tmp_path / "mmq")
@@ -143,6 +144,24 @@ def test_results_do_not_depend_on_grouping_or_executor(tmp_path):
     np.testing.assert_array_equal(back.outcomes.returns, whole.outcomes.returns)
     assert back.config == whole.config and back.config["seed"] == 11
     assert not list(tmp_path.glob(".*"))  # no temporary files left behind
+
+
+def test_run_hands_threads_to_play(monkeypatch):
+    import haml.experiment as experiment
+
+    seen = []
+    real = experiment.play
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("threads"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(experiment, "play", spy)
+    setup = Setup("mmq", soccer, _mmq, _random, n_sessions=2, n_matches=1, games_per_match=1)
+    run(setup, threads=2)
+    with ThreadPoolExecutor(1) as pool:
+        run(setup, executor=pool, threads=3)
+    assert seen == [2, 3]
 
 
 def test_setup_validation():

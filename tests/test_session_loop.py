@@ -155,6 +155,26 @@ def test_threads_do_not_change_results(threads):
     _assert_same(runs)
 
 
+def test_threads_play_sessions_off_the_calling_thread(monkeypatch):
+    import threading
+
+    game = soccer()
+    where = []
+    real = loop.run_session
+
+    def spy(*args):
+        where.append(threading.get_ident())
+        return real(*args)
+
+    monkeypatch.setattr(loop, "run_session", spy)
+    for threads in (1, 2):
+        where.clear()
+        play(game, minimax_q(game), UniformRandom(5), 2, SessionStreams.from_seed(0, 4),
+             progress=False, threads=threads)
+        assert len(where) == 4
+        assert (set(where) == {threading.get_ident()}) is (threads == 1)
+
+
 def test_the_loop_runs_only_when_every_part_allows(monkeypatch):
     game = soccer()
 

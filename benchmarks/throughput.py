@@ -6,7 +6,8 @@ prints one JSON line ``{"sessions": B, "moves": ..., "threads": n,
 "session_steps_per_s": x, ...}``. A session-step is one step of one session that is
 still playing (idle sessions are not counted). The time includes the players' reset;
 ``play_only_session_steps_per_s`` leaves it out. ``threads`` is ``play(threads=...)``:
-the reference loop uses one core.
+the reference loop uses one core. Each measurement runs in a fresh process, so that it
+pays for its own fresh memory as a user's run does.
 
 With ``--reference PATH`` (default: ../shared/bench/reference_loop.py when it exists),
 the reference compiled loop runs in the same process run, and each line gains the ratio
@@ -82,6 +83,16 @@ def reference(path: Path) -> float | None:
     return json.loads(out.stdout.strip().splitlines()[-1])["session_steps_per_s"]
 
 
+def measure_in_new_process(n_sessions: int, moves: str, min_steps: int, threads: int,
+                           compiled: bool) -> dict:
+    """:func:`measure` in a fresh Python process: each measurement pays for its own fresh
+    memory (page faults of the Q tables), as a user's run does, whatever ran before it."""
+    command = [sys.executable, str(Path(__file__).resolve()), "--one", moves, str(n_sessions),
+               str(threads), str(int(compiled)), "--min-steps", str(min_steps)]
+    out = subprocess.run(command, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sessions", type=int, nargs="+", default=[1, 30, 1000])
@@ -96,7 +107,14 @@ def main() -> None:
     parser.add_argument("--lock-step", action="store_true",
                         help="also measure play(compiled=False), the lock-step path (one "
                              "thread)")
+    parser.add_argument("--one", nargs=4, metavar=("MOVES", "B", "THREADS", "COMPILED"),
+                        help=argparse.SUPPRESS)  # one measurement, in this process
     args = parser.parse_args()
+    if args.one:
+        moves, b, threads, compiled = args.one
+        print(json.dumps(measure(int(b), moves, min_steps=args.min_steps,
+                                 threads=int(threads), compiled=bool(int(compiled)))))
+        return
     ref = reference(args.reference)
     if ref is not None:
         print(json.dumps({"reference_session_steps_per_s": ref}))
@@ -106,8 +124,7 @@ def main() -> None:
             if args.lock_step:
                 runs.append((1, False))
             for threads, compiled in runs:
-                row = measure(b, moves, min_steps=args.min_steps, threads=threads,
-                              compiled=compiled)
+                row = measure_in_new_process(b, moves, args.min_steps, threads, compiled)
                 if ref is not None:
                     row["ratio_to_reference"] = row["session_steps_per_s"] / ref
                 print(json.dumps(row), flush=True)

@@ -84,11 +84,6 @@ class PlayerKernel:
         """Uniforms drawn per session per step by the player's act."""
         return 2 if self.kind == LEARNER else 1
 
-    @property
-    def learns(self) -> bool:
-        """Whether it is handed transitions."""
-        return self.kind == LEARNER
-
     def packed(self, handle: int):
         """The arguments of the compiled loop for this player."""
         ints = np.array([self.kind, self.n_actions, self.other_actions, self.solver_code,

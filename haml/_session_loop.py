@@ -34,7 +34,7 @@ import numba
 import numpy as np
 
 from haml._kernels import _slice_update
-from haml.exploration import _epsilon_greedy_one
+from haml.exploration import _epsilon_greedy_one, _uniform_action
 from haml.game import _step_one, inverse_cdf
 from haml.schedules import exponential_rate
 from haml.solvers import _maxmin_one, _simplex_game, _simplex_work
@@ -168,13 +168,6 @@ def _solve(ints, floats, m3, work, basis, strategy):
     return _fallback(ints[_HANDLE], m3, strategy)
 
 
-@numba.njit(cache=True, inline="always")
-def _uniform(n_actions, u):
-    """A uniform action from one uniform (``UniformRandom.act``)."""
-    a = int(u * n_actions)
-    return a if a < n_actions else n_actions - 1
-
-
 @numba.njit(cache=True)
 def _act(ints, floats, table, policy, margins, probs, b, s, u0, u1, m3, work, basis,
          strategy):
@@ -270,11 +263,11 @@ def run_session(b, s, gen, buf, p, next_state, prob, reward, terminal, initial_s
         k, p = _take(gen, buf, p, 1)
         u_reset = buf[k]
         if i1[_KIND] == UNIFORM:
-            a = _uniform(i1[_A], x0)
+            a = _uniform_action(x0, i1[_A])
         else:
             a = _act(i1, f1, t1, po1, ma1, pr1, b, s, x0, x1, m31, work1, basis1, strat1)
         if i2[_KIND] == UNIFORM:
-            o = _uniform(i2[_A], y0)
+            o = _uniform_action(y0, i2[_A])
         else:
             o = _act(i2, f2, t2, po2, ma2, pr2, b, s, y0, y1, m32, work2, basis2, strat2)
         s2, r, term = _step_one(next_state, prob, reward, terminal, s, a, o, u_step)

@@ -33,13 +33,19 @@ class Exploration(Protocol):
 
 
 @numba.njit(cache=True, inline="always")
+def _uniform_action(u, n_actions):
+    """One of ``n_actions`` actions, uniformly, from one uniform ``u`` in [0, 1)."""
+    a = int(u * n_actions)
+    return a if a < n_actions else n_actions - 1
+
+
+@numba.njit(cache=True, inline="always")
 def _epsilon_greedy_one(strategy, epsilon, u0, u1):
     """Eq. 4 for one session: a uniform action if ``u0 < epsilon``, else the inverse CDF of
     ``u1`` over ``strategy (A,)``. The one definition every compiled path shares."""
     A = strategy.shape[0]
     if u0 < epsilon:
-        a = int(u1 * A)
-        return a if a < A else A - 1
+        return _uniform_action(u1, A)
     acc = 0.0
     last = 0
     for i in range(A):

@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from haml import _session_loop as loop
-from haml.exploration import sample_strategy
+from haml.exploration import _uniform_action, sample_strategy
 from haml.game import TabularGame, _check_sessions, inverse_cdf
 from haml.heuristic import Transition
 from haml.streams import SessionStreams
@@ -171,8 +171,7 @@ class Outcomes:
 def _uniform_actions(u, n_actions):
     out = np.empty(u.shape[0], np.int64)
     for b in range(u.shape[0]):
-        a = int(u[b] * n_actions)
-        out[b] = a if a < n_actions else n_actions - 1
+        out[b] = _uniform_action(u[b], n_actions)
     return out
 
 

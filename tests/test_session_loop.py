@@ -119,13 +119,14 @@ def test_compiled_loop_matches_on_random_games(seed, movers, n_outcomes, horizon
     _assert_same(runs)
 
 
-def test_failed_compiled_solves_go_to_the_solver_object():
+@pytest.mark.parametrize("threads", [1, 2])
+def test_failed_compiled_solves_go_to_the_solver_object(threads):
     """max_pivots=1 fails most compiled LP solves; the solver object resolves them exactly,
-    called from inside the loop, with the same results as lock-step."""
+    called from inside the loop (on threads too), with the same results as lock-step."""
     game = soccer(moves="simultaneous")
     runs, used = _both_paths(game, lambda: (
         MinimaxLearner(game, heuristic=_heuristic(game), solvers={"both": Simplex(max_pivots=1)}),
-        UniformRandom(5)), n_games=3, n_sessions=2)
+        UniformRandom(5)), n_games=3, n_sessions=3, threads=threads)
     assert used
     _assert_same(runs)
 

@@ -129,14 +129,15 @@ def _refill(gen, buf):
         buf[i] = gen.random()
 
 
-@numba.njit(cache=True, inline="always")
-def _take(gen, buf, p, n):
-    """``(index, next position)`` of ``n`` uniforms, by the rule of ``SessionStreams.random``:
-    a draw that does not fit in what is left of the buffer gets a fresh buffer."""
+@numba.njit(cache=True)
+def _start(gen, buf, p, n):
+    """Where ``n`` uniforms start in ``buf`` when ``p`` are used, by the rule of
+    ``SessionStreams.random``: a draw that does not fit in what is left gets a fresh
+    buffer. (One int returned: a ``(start, end)`` tuple made each draw 9 ns slower.)"""
     if p + n > buf.shape[0]:
         _refill(gen, buf)
-        p = 0
-    return p, p + n
+        return 0
+    return p
 
 
 @numba.njit(cache=True)
@@ -254,14 +255,15 @@ def run_session(b, s, gen, buf, p, next_state, prob, reward, terminal, initial_s
     n_steps = 0
     while g < n_games:
         # the step's uniforms in lock-step's order: each act, the step, a new game's state
-        k, p = _take(gen, buf, p, d1)
-        x0, x1 = buf[k], buf[k + d1 - 1]
-        k, p = _take(gen, buf, p, d2)
-        y0, y1 = buf[k], buf[k + d2 - 1]
-        k, p = _take(gen, buf, p, 1)
-        u_step = buf[k]
-        k, p = _take(gen, buf, p, 1)
-        u_reset = buf[k]
+        p = _start(gen, buf, p, d1)
+        x0, x1 = buf[p], buf[p + d1 - 1]
+        p = _start(gen, buf, p + d1, d2)
+        y0, y1 = buf[p], buf[p + d2 - 1]
+        p = _start(gen, buf, p + d2, 1)
+        u_step = buf[p]
+        p = _start(gen, buf, p + 1, 1)
+        u_reset = buf[p]
+        p += 1
         if i1[_KIND] == UNIFORM:
             a = _uniform_action(x0, i1[_A])
         else:
@@ -306,5 +308,5 @@ def idle(gen, buf, p, n_steps, draws):
     returns the position."""
     for _ in range(n_steps):
         for n in draws:
-            _, p = _take(gen, buf, p, n)
+            p = _start(gen, buf, p, n) + n
     return p

@@ -169,14 +169,11 @@ def _solve(ints, floats, m3, work, basis, strategy):
     return _fallback(ints[_HANDLE], m3, strategy)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _act(ints, floats, table, policy, margins, probs, b, s, u0, u1, m3, work, basis,
          strategy):
     """The action of a fixed policy or a learner in state ``s`` of session ``b`` (eq. 5 and
-    eq. 4 for a learner) from its uniforms of the step, ``u0`` (and ``u1``).
-
-    Not inlined into the loop: two inlined copies made the loop's machine code slower by
-    a third (measured), the uniform player is inlined instead."""
+    eq. 4 for a learner) from its uniforms of the step, ``u0`` (and ``u1``)."""
     A = ints[_A]
     if ints[_KIND] == FIXED:
         return _epsilon_greedy_one(probs[b if ints[_PER_SESSION] else 0, s], 0.0, 1.0, u0)

@@ -7,7 +7,8 @@ prints one JSON line ``{"sessions": B, "moves": ..., "threads": n,
 still playing (idle sessions are not counted). The time includes the players' reset;
 ``play_only_session_steps_per_s`` leaves it out. ``threads`` is ``play(threads=...)``:
 the reference loop uses one core. Each measurement runs in a fresh process, so that it
-pays for its own fresh memory as a user's run does.
+pays for its own fresh memory as a user's run does. The ratios divide by the faster of
+two runs of the reference (the machine is noisy; this errs on the low side).
 
 With ``--reference PATH`` (default: ../shared/bench/reference_loop.py when it exists),
 the reference compiled loop runs in the same process run, and each line gains the ratio
@@ -115,8 +116,10 @@ def main() -> None:
         print(json.dumps(measure(int(b), moves, min_steps=args.min_steps,
                                  threads=int(threads), compiled=bool(int(compiled)))))
         return
+    # the faster of two runs of the reference: the ratios err on the low side
     ref = reference(args.reference)
     if ref is not None:
+        ref = max(ref, reference(args.reference))
         print(json.dumps({"reference_session_steps_per_s": ref}))
     for moves in args.moves:
         for b in args.sessions:

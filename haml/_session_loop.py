@@ -9,11 +9,12 @@ compiled call per session plays all of its games.
 
 Nothing is computed differently. The loop calls the very kernels the lock-step path calls
 (``_step_one``, ``_epsilon_greedy_one``, ``_uniform_action``, ``_maxmin_one``,
-``_simplex_game``, ``_slice_update``, ``exponential_rate``), and it draws each session's uniforms from that
-session's Generator in the order and with the buffer rule of ``SessionStreams``; a session
-that is done keeps drawing what it would have drawn while idling in lock-step. So the
-outcomes, the learners' tables and step counts, and the streams' state afterwards are the
-same bits as the lock-step path gives (``tests/test_session_loop.py``).
+``_simplex_game``, ``_slice_update``, ``exponential_rate``), and it draws each session's
+uniforms from that session's Generator in the order and with the buffer rule of
+``SessionStreams``; a session that is done keeps drawing what it would have drawn while
+idling in lock-step. So the outcomes, the learners' tables and step counts, and the
+streams' state afterwards are the same bits as the lock-step path gives
+(``tests/test_session_loop.py``).
 
 Why: sessions are independent, so one session's whole run can stay in the CPU's caches
 (its Q table is a few hundred kB) and pay no Python between steps. Lock-step pays a

@@ -116,6 +116,7 @@ class TabularGame:
     name: str = "game"
     _index: dict = attrs.field(init=False, eq=False, repr=False)
     _initial_cdf: np.ndarray = attrs.field(init=False, eq=False, repr=False)
+    _endless: np.ndarray | None = attrs.field(init=False, default=None, eq=False, repr=False)
 
     def __attrs_post_init__(self):
         _validate_tabular(self)
@@ -140,6 +141,31 @@ class TabularGame:
     def is_alternating(self) -> bool:
         """True when every state has a single mover (an alternating Markov game)."""
         return bool(np.all(self.mover != BOTH))
+
+    def endless_states(self) -> np.ndarray:
+        """Ids of the states that can be reached from the start and from which no terminal
+        outcome can be reached, whatever the players do: a game that enters one never ends
+        unless the horizon cuts it. Empty for a game whose every game can end."""
+        if self._endless is None:
+            live = self.prob > 0  # (S, A, O, K)
+            reach = np.zeros(self.n_states, np.bool_)
+            reach[self.initial_state[self.initial_prob > 0]] = True
+            while True:  # forward: the states reachable from the start
+                nxt = self.next_state[live & ~self.terminal & reach[:, None, None, None]]
+                grown = reach.copy()
+                grown[nxt] = True
+                if (grown == reach).all():
+                    break
+                reach = grown
+            can_end = (live & self.terminal).any(axis=(1, 2, 3))
+            while True:  # backward: the states from which a terminal outcome is reachable
+                grown = can_end | (live & ~self.terminal & can_end[self.next_state]).any(
+                    axis=(1, 2, 3))
+                if (grown == can_end).all():
+                    break
+                can_end = grown
+            object.__setattr__(self, "_endless", np.flatnonzero(reach & ~can_end))
+        return self._endless
 
     def state_id(self, state: Hashable) -> int:
         """The integer id of a rules-level ``state``."""

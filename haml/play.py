@@ -262,6 +262,12 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     """
     if not isinstance(game, TabularGame):
         raise TypeError(f"game must be a TabularGame, got {type(game).__name__}")
+    if not game.horizon and game.endless_states().size:
+        s = int(game.endless_states()[0])
+        raise ValueError(f"game {game.name!r} has no horizon (horizon={game.horizon!r}) and "
+                         f"{game.endless_states().size} reachable states from which no "
+                         f"terminal outcome can be reached, so its games could never end; "
+                         f"give it a horizon. The first: {game.render(s)}")
     if n_sessions is None:
         n_sessions = getattr(rng, "n_sessions", None)
         if n_sessions is None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from games.random_games import random_game
@@ -17,6 +17,7 @@ from games.soccer import soccer
 from haml import _session_loop as loop
 from haml import play as play_module
 from haml.exploration import Boltzmann, EpsilonGreedy, Greedy
+from haml.game import BOTH
 from haml.learners import MinimaxLearner, hammq, minimax_q
 from haml.play import FixedPolicy, UniformRandom, play
 from haml.schedules import Constant, ExponentialDecay, Harmonic
@@ -103,19 +104,23 @@ def test_continued_learning_and_small_buffers_match():
 
 
 @settings(max_examples=15, deadline=None)
+@example(seed=74138, movers="mixed", n_outcomes=1, horizon=None, n_sessions=1)  # one mover kind
 @given(seed=st.integers(0, 2**31), movers=st.sampled_from(["alternating", "simultaneous",
                                                            "mixed"]),
        n_outcomes=st.integers(1, 3), horizon=st.sampled_from([None, 1, 4]),
        n_sessions=st.integers(1, 4))
 def test_compiled_loop_matches_on_random_games(seed, movers, n_outcomes, horizon, n_sessions):
-    """Stochastic games, every mover kind, horizons that truncate (Simplex where both move;
-    a mixed game has two solvers, so its learner stays on the lock-step path)."""
+    """Stochastic games, every mover kind, horizons that truncate (Simplex where both move).
+    A game with single-mover and simultaneous states has two solvers, so its learners stay
+    on the lock-step path."""
     game = random_game(np.random.default_rng(seed), n_states=6, n_actions=(3, 2),
                        n_outcomes=n_outcomes, movers=movers, horizon=horizon,
                        terminal_probability=0.2)
+    assume(horizon or not game.endless_states().size)  # else its games may never end
     runs, used = _both_paths(game, lambda: (minimax_q(game), minimax_q(game, player=1)),
                              n_games=8, n_sessions=n_sessions, seed=seed % 1000)
-    assert used == (movers != "mixed")
+    both = game.mover == BOTH
+    assert used == (both.all() or not both.any())
     _assert_same(runs)
 
 
@@ -220,6 +225,28 @@ def test_lock_step_fallback_still_gives_results():
     out = play(game, learner, UniformRandom(5), 5, SessionStreams.from_seed(0, 2),
                progress=False)
     assert out.lengths.shape == (2, 5) and np.all(out.lengths > 0)
+
+
+@pytest.mark.parametrize("seed", [147, 10129])
+def test_a_game_that_cannot_end_is_refused(seed):
+    """Without a horizon, play would never return on a game that can enter states with no
+    way to a terminal outcome (seed 147: no terminal outcome at all; seed 10129: only the
+    first step can end the game)."""
+    options = dict(n_states=6, n_actions=(3, 2), terminal_probability=0.2)
+    game = random_game(np.random.default_rng(seed), **options)
+    assert game.horizon is None and game.endless_states().size
+    for compiled in (True, False):
+        with pytest.raises(ValueError, match="never end"):
+            play(game, minimax_q(game), UniformRandom(2), 1, SessionStreams.from_seed(0, 1),
+                 compiled=compiled)
+    ended = random_game(np.random.default_rng(seed), horizon=3, **options)
+    out = play(ended, minimax_q(ended), UniformRandom(2), 2, SessionStreams.from_seed(0, 1))
+    assert np.all(out.lengths <= 3)
+
+
+def test_endless_states_of_games_that_end():
+    assert soccer().endless_states().size == 0
+    assert soccer(moves="simultaneous").endless_states().size == 0
 
 
 def test_play_options_are_checked():

@@ -223,7 +223,7 @@ def _observe(ints, floats, log_r1, table, n_steps, role, b, s, a, o, r, s2, term
 
 
 @numba.njit(cache=True, nogil=True)
-def run_session(b, s, gen, buf, p, next_state, prob, reward, terminal, initial_state,
+def run_session(b, s, gen, buf, p, draws, next_state, prob, reward, terminal, initial_state,
                 initial_cdf, horizon, n_games, out_ret, out_len, out_term,
                 i1, f1, t1, st1, ro1, po1, ma1, pr1,
                 i2, f2, t2, st2, ro2, po2, ma2, pr2):
@@ -232,7 +232,8 @@ def run_session(b, s, gen, buf, p, next_state, prob, reward, terminal, initial_s
     The step is ``play``'s: both players act, the game steps, a learner observes (the
     second player with its own action first and the reward negated), the game's length
     and return are booked, a new game starts where one ended. ``buf`` holds the session's
-    buffered uniforms, read from position ``p``. Returns the steps taken and the position.
+    buffered uniforms, read from position ``p``; ``draws`` are the uniforms of a step (see
+    :func:`idle`). Returns the steps taken and the position.
     """
     work1, basis1 = _simplex_work(max(i1[_A], 1), max(i1[_O], 1))
     work2, basis2 = _simplex_work(max(i2[_A], 1), max(i2[_O], 1))
@@ -242,8 +243,7 @@ def run_session(b, s, gen, buf, p, next_state, prob, reward, terminal, initial_s
     strat2 = np.empty(max(i2[_A], 1))
     log1 = np.log(f1[_R1])
     log2 = np.log(f2[_R1])
-    d1 = 2 if i1[_KIND] == LEARNER else 1
-    d2 = 2 if i2[_KIND] == LEARNER else 1
+    d1, d2 = draws[0], draws[1]  # each act's uniforms per step (PlayerKernel.draws)
     # the learners' step counts, kept here (no writes to memory shared with other sessions)
     c1 = st1[b] if i1[_KIND] == LEARNER else 0
     c2 = st2[b] if i2[_KIND] == LEARNER else 0

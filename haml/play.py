@@ -262,10 +262,11 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     """
     if not isinstance(game, TabularGame):
         raise TypeError(f"game must be a TabularGame, got {type(game).__name__}")
-    if not game.horizon and game.endless_states().size:
-        s = int(game.endless_states()[0])
+    endless = game.endless_states() if not game.horizon else ()
+    if len(endless):
+        s = int(endless[0])
         raise ValueError(f"game {game.name!r} has no horizon (horizon={game.horizon!r}) and "
-                         f"{game.endless_states().size} reachable states from which no "
+                         f"{len(endless)} reachable states from which no "
                          f"terminal outcome can be reached, so its games could never end; "
                          f"give it a horizon. The first: {game.render(s)}")
     if n_sessions is None:
@@ -314,7 +315,7 @@ def play(game: TabularGame, first: Player, second: Player, n_games: int, rng, *,
     step = 0
     active = np.ones(B, np.bool_)
     n_active = B
-    initial_cdf = np.cumsum(game.initial_prob)
+    initial_cdf = game._initial_cdf
     first_learns = getattr(first, "learns", True)  # fixed policies say they do not
     second_learns = getattr(second, "learns", True)
     while n_active:
@@ -368,7 +369,8 @@ def _play_sessions(game, kernels, n_games, streams, states, out_ret, out_len, ou
     handles = [loop.register_solver(k.solver) for k in kernels]
     try:
         args = [a for k, h in zip(kernels, handles, strict=True) for a in k.packed(h)]
-        initial_cdf = np.cumsum(game.initial_prob)
+        # a step's uniforms per session: each act, the game's step, a new game's state
+        draws = np.array([kernels[0].draws, kernels[1].draws, 1, 1], np.int64)
         horizon = game.horizon or 0
         n_steps = np.zeros(B, np.int64)
         positions = np.zeros(B, np.int64)
@@ -377,9 +379,9 @@ def _play_sessions(game, kernels, n_games, streams, states, out_ret, out_len, ou
         def session(b):
             buffers[b], position = streams._session_state(b)
             n_steps[b], positions[b] = loop.run_session(
-                b, int(states[b]), streams.generators[b], buffers[b], position,
+                b, int(states[b]), streams.generators[b], buffers[b], position, draws,
                 game.next_state, game.prob, game.reward, game.terminal, game.initial_state,
-                initial_cdf, horizon, n_games, out_ret, out_len, out_term, *args)
+                game._initial_cdf, horizon, n_games, out_ret, out_len, out_term, *args)
 
         if threads == 1 or B == 1:
             for b in range(B):
@@ -395,7 +397,6 @@ def _play_sessions(game, kernels, n_games, streams, states, out_ret, out_len, ou
                     if bar is not None:
                         bar.update(n_games)
         # a session that is done draws on while the others play, as in lock-step
-        draws = np.array([kernels[0].draws, kernels[1].draws, 1, 1], np.int64)
         total = int(n_steps.max())
         for b in range(B):
             positions[b] = loop.idle(streams.generators[b], buffers[b], positions[b],

@@ -15,8 +15,12 @@ the same experiment as one monolithic compiled loop, run in the same run, and ea
 gains the ratio ``haml / reference``: compare ratios, not absolute figures (the machine
 is shared).
 
+``--cold-simplex`` also measures the learner with ``Simplex(warm_start=False)`` (every
+eq. 2 solve from scratch) in the same run, for the warm start's ratio (simultaneous
+moves: alternating soccer has no state where both move).
+
 Run:  python benchmarks/throughput.py [--sessions 1 30 1000] [--moves alternating]
-          [--threads 1 2] [--lock-step]
+          [--threads 1 2] [--lock-step] [--cold-simplex]
 """
 
 from __future__ import annotations
@@ -38,13 +42,14 @@ from haml.heuristics.policy import PolicyHeuristic  # noqa: E402
 from haml.heuristics.soccer import soccer_heuristic_policy  # noqa: E402
 from haml.learners import hammq  # noqa: E402
 from haml.playing import UniformRandom, play  # noqa: E402
+from haml.solvers import Simplex  # noqa: E402
 from haml.streams import SessionStreams  # noqa: E402
 
 DEFAULT_REFERENCE = ROOT / "benchmarks" / "reference_loop.py"
 
 
 def measure(n_sessions: int, moves: str, min_steps: int, threads: int = 1,
-            seed: int = 0, compiled: bool = True) -> dict:
+            seed: int = 0, compiled: bool = True, warm_start: bool = True) -> dict:
     """Session-steps per second of HAMMQ vs random at ``n_sessions`` sessions.
 
     Timed: ``play`` with the players' reset (Q of every session drawn, V and pi solved),
@@ -52,7 +57,8 @@ def measure(n_sessions: int, moves: str, min_steps: int, threads: int = 1,
     out.
     """
     game = soccer(moves=moves)
-    learner = hammq(game, PolicyHeuristic.for_game(game, soccer_heuristic_policy(game, 0)))
+    learner = hammq(game, PolicyHeuristic.for_game(game, soccer_heuristic_policy(game, 0)),
+                    solvers={"both": Simplex(warm_start=warm_start)})
     opponent = UniformRandom.for_game(game, 1)
     play(game, learner, opponent, 2, SessionStreams.from_seed(seed, min(n_sessions, 2)),
          progress=False)  # compile, or load numba's on-disk cache
@@ -70,7 +76,7 @@ def measure(n_sessions: int, moves: str, min_steps: int, threads: int = 1,
     t2 = time.perf_counter()
     steps = int(outcomes.lengths.sum())
     return {"sessions": n_sessions, "moves": moves, "threads": threads,
-            "path": "session loop" if compiled else "lock-step",
+            "path": "session loop" if compiled else "lock-step", "warm_start": warm_start,
             "session_steps_per_s": steps / (t2 - t0), "steps": steps, "games": n_games,
             "seconds": t2 - t0, "reset_seconds": t1 - t0,
             "play_only_session_steps_per_s": steps / (t2 - t1)}
@@ -86,11 +92,12 @@ def reference(path: Path) -> float | None:
 
 
 def measure_in_new_process(n_sessions: int, moves: str, min_steps: int, threads: int,
-                           compiled: bool) -> dict:
+                           compiled: bool, warm_start: bool = True) -> dict:
     """:func:`measure` in a fresh Python process: each measurement pays for its own fresh
     memory (page faults of the Q tables), as a user's run does, whatever ran before it."""
     command = [sys.executable, str(Path(__file__).resolve()), "--one", moves, str(n_sessions),
-               str(threads), str(int(compiled)), "--min-steps", str(min_steps)]
+               str(threads), str(int(compiled)), str(int(warm_start)),
+               "--min-steps", str(min_steps)]
     out = subprocess.run(command, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -109,13 +116,16 @@ def main() -> None:
     parser.add_argument("--lock-step", action="store_true",
                         help="also measure play(compiled=False), the lock-step path (one "
                              "thread)")
-    parser.add_argument("--one", nargs=4, metavar=("MOVES", "B", "THREADS", "COMPILED"),
+    parser.add_argument("--cold-simplex", action="store_true",
+                        help="also measure Simplex(warm_start=False) (one thread)")
+    parser.add_argument("--one", nargs=5, metavar=("MOVES", "B", "THREADS", "COMPILED", "WARM"),
                         help=argparse.SUPPRESS)  # one measurement, in this process
     args = parser.parse_args()
     if args.one:
-        moves, b, threads, compiled = args.one
+        moves, b, threads, compiled, warm = args.one
         print(json.dumps(measure(int(b), moves, min_steps=args.min_steps,
-                                 threads=int(threads), compiled=bool(int(compiled)))))
+                                 threads=int(threads), compiled=bool(int(compiled)),
+                                 warm_start=bool(int(warm)))))
         return
     # the faster of two runs of the reference: the ratios err on the low side
     ref = reference(args.reference)
@@ -124,11 +134,14 @@ def main() -> None:
         print(json.dumps({"reference_session_steps_per_s": ref}))
     for moves in args.moves:
         for b in args.sessions:
-            runs = [(threads, True) for threads in args.threads]
+            runs = [(threads, True, True) for threads in args.threads]
             if args.lock_step:
-                runs.append((1, False))
-            for threads, compiled in runs:
-                row = measure_in_new_process(b, moves, args.min_steps, threads, compiled)
+                runs.append((1, False, True))
+            if args.cold_simplex:
+                runs.append((1, True, False))
+            for threads, compiled, warm in runs:
+                row = measure_in_new_process(b, moves, args.min_steps, threads, compiled,
+                                             warm)
                 if ref is not None:
                     row["ratio_to_reference"] = row["session_steps_per_s"] / ref
                 print(json.dumps(row), flush=True)

@@ -229,23 +229,23 @@ def assign_solvers(chosen, role: np.ndarray) -> tuple[tuple, np.ndarray]:
 
 
 def compiled_solver(solvers: tuple, index: np.ndarray, role: np.ndarray):
-    """``(code, tol, max_pivots)`` of haml's own solvers (haml/kernels/tables.py's codes): one
-    of MaxMin or Simplex everywhere, or MaxMin where one player moves and Simplex where
-    both do (the defaults of a game with both kinds of state); else None."""
+    """``(code, tol, max_pivots, warm_start)`` of haml's own solvers (haml/kernels/tables.py's
+    codes): one of MaxMin or Simplex everywhere, or MaxMin where one player moves and
+    Simplex where both do (the defaults of a game with both kinds of state); else None."""
     if len(solvers) == 2:
         kinds = {type(x) for x in solvers}
         simplex = next((i for i, x in enumerate(solvers) if type(x) is Simplex), None)
         if kinds == {MaxMin, Simplex} and np.array_equal(index == simplex, role == BOTH):
             x = solvers[simplex]
-            return (k.BY_MOVER, float(x.tol), int(x.max_pivots))
+            return (k.BY_MOVER, float(x.tol), int(x.max_pivots), bool(x.warm_start))
         return None
     if len(solvers) != 1:
         return None
     solver = solvers[0]
     if type(solver) is MaxMin:
-        return (0, 0.0, 0)
+        return (0, 0.0, 0, False)
     if type(solver) is Simplex:
-        return (1, float(solver.tol), int(solver.max_pivots))
+        return (1, float(solver.tol), int(solver.max_pivots), bool(solver.warm_start))
     return None
 
 
@@ -440,13 +440,14 @@ class MinimaxLearner:
         eps = _ZERO if type(self.exploration) is Greedy else self.exploration.epsilon
         use_heuristic = sparse is not None and self.xi != Constant(0.0)
         policy, margins = sparse if use_heuristic else (_NO_POLICY, _NO_MARGINS)
-        code, tol, pivots = self._kernel_solver
+        code, tol, pivots, warm = self._kernel_solver
         return PlayerKernel(
             LEARNER, A, O, table=self.table, steps=self.steps, games=self.games,
             role=self._role, policy=np.ascontiguousarray(policy, np.int64),
             margins=np.ascontiguousarray(margins, np.float64), heuristic=use_heuristic,
             epsilon=compiled_form(eps), xi=compiled_form(self.xi), solver_code=code,
-            tol=tol, max_pivots=pivots, discount=float(self.discount), rate=self._rate_code,
+            tol=tol, max_pivots=pivots, warm_start=warm, discount=float(self.discount),
+            rate=self._rate_code,
             solver=self._fallback_solver(), **self._counted(n_sessions))
 
     def _counted(self, n_sessions: int) -> dict:
@@ -651,7 +652,7 @@ class MinimaxLearner:
             xi = batch_values(self.xi, self._clock(self.xi), n, XI)
             cached = not (self._xi_constant or xi.any())
         u = rng.random((n, 2))  # what EpsilonGreedy.choose and Greedy.choose draw
-        code, tol, pivots = self._kernel_solver
+        code, tol, pivots, _ = self._kernel_solver  # act solves Q + xi H: no warm start
         actions, scores, n_failed = k.act_fused(self.table, *self._shape, states, cached,
                                                 policy, margins, xi, code, tol, pivots,
                                                 epsilon, u, self._role)
@@ -660,16 +661,19 @@ class MinimaxLearner:
             actions = epsilon_greedy_batch(strategy, epsilon, u)
         return actions
 
-    def _solve(self, states, matrices):
+    def _solve(self, states, matrices, hints=None):
+        """Each state's solver on its matrix; ``hints (N, A)``, the states' last strategies,
+        warm-start haml's :class:`Simplex` (a user's solver takes the matrices only)."""
         if len(self._solver_list) == 1:
-            return self._solver_list[0].solve(matrices)
+            return _solve_with(self._solver_list[0], matrices, hints)
         value = np.empty(len(states))
         strategy = np.empty((len(states), matrices.shape[1]))
         which = self._solver_of_state[states]
         for i, solver in enumerate(self._solver_list):
             sel = np.flatnonzero(which == i)
             if sel.size:
-                value[sel], strategy[sel] = solver.solve(matrices[sel])
+                value[sel], strategy[sel] = _solve_with(
+                    solver, matrices[sel], None if hints is None else hints[sel])
         return value, strategy
 
     # -- learning ------------------------------------------------------------------
@@ -694,7 +698,7 @@ class MinimaxLearner:
         else:
             for s, a, o, target, mask, ended in self._due(tr):
                 m, touched = self._update(s, a, o, target, mask, ended)
-                self._refresh_updated(s, m, touched)
+                self._refresh_updated(s, m, touched, mask)
             k.count_steps(self.steps, tr.active)
             k.count_games(self.games, tr.terminal, tr.truncated, tr.active)
         # 5. a heuristic refreshed every K games, where a session has just finished K
@@ -705,11 +709,11 @@ class MinimaxLearner:
         rate, r0, r1 = self._rate_code
         alpha = _NO_ALPHA if rate != 2 else self._rates(tr.states, tr.actions,
                                                           tr.other_actions, tr.active)
-        code, tol, pivots = self._kernel_solver
+        code, tol, pivots, warm = self._kernel_solver
         m, failed, n_failed = k.observe_fused(
             self.table, *self._shape, self.steps, self._role, tr.states, tr.actions,
             tr.other_actions, tr.rewards, tr.next_states, tr.terminal, self.discount,
-            rate, r0, r1, alpha, tr.active, code, tol, pivots, self.games, tr.truncated)
+            rate, r0, r1, alpha, tr.active, code, tol, pivots, warm, self.games, tr.truncated)
         if n_failed:  # the solver object resolves (or raises on) what failed
             rows = np.flatnonzero(failed)
             value, strategy = self._solve(tr.states[rows], m[rows])
@@ -795,14 +799,21 @@ class MinimaxLearner:
         m = k.update_gather(self.table, *self._shape, self._role, s, a, o, target, alpha, mask)
         return m, touched
 
-    def _refresh_updated(self, s, m, touched) -> None:
-        """V and pi of the visited states (from their new Q, ``m``) and of those touched."""
-        value, strategy = self._solve(s, m)
-        k.scatter(self.table, *self._shape, s, value, strategy)
+    def _refresh_updated(self, s, m, touched, mask) -> None:
+        """V and pi of the visited states of the sessions of ``mask`` (from their new Q,
+        ``m``) and of those touched, each solve warm-started from the state's last
+        strategy (as the compiled paths do)."""
+        rows = np.flatnonzero(mask)
+        if rows.size:
+            states = np.ascontiguousarray(s[rows], np.int64)
+            A, O = self._shape
+            hints = self.table[rows, states, A * O + 1:A * O + 1 + A]
+            value, strategy = self._solve(states, m[rows], hints)
+            k.scatter_flat(self.table, *self._shape, rows, states, value, strategy)
         for t in touched:
             sess, col = np.nonzero(t >= 0)
             if sess.size:
-                self._refresh_flat(sess, t[sess, col])
+                self._refresh_flat(sess, t[sess, col], warm=True)
 
     def _refresh(self, states) -> None:
         """Recompute ``V`` and ``pi`` of each session's state ``states[b]`` from Q."""
@@ -814,7 +825,8 @@ class MinimaxLearner:
         n, S = self.table.shape[:2]
         A, O = self._shape
         if self._kernel_solver is not None:  # in place, one compiled pass
-            failed = k.refresh_table(self.table, A, O, *self._kernel_solver, self._role)
+            code, tol, pivots, _ = self._kernel_solver  # from scratch: no last strategy
+            failed = k.refresh_table(self.table, A, O, code, tol, pivots, self._role)
             if failed.any():
                 sess, states = np.nonzero(failed)
                 self._refresh_flat(sess, states)
@@ -825,11 +837,15 @@ class MinimaxLearner:
         self.v[:] = value.reshape(n, S)
         self.pi[:] = strategy.reshape(n, S, A)
 
-    def _refresh_flat(self, sessions, states) -> None:
+    def _refresh_flat(self, sessions, states, warm=False) -> None:
+        """V and pi of ``(sessions[i], states[i])``; ``warm``: each solve warm-started from
+        the pair's last strategy (its Q was just updated)."""
         sessions = np.ascontiguousarray(sessions, np.int64)
         states = np.ascontiguousarray(states, np.int64)
         matrices = k.gather_flat(self.table, *self._shape, sessions, states)
-        value, strategy = self._solve(states, matrices)
+        A, O = self._shape
+        hints = self.table[sessions, states, A * O + 1:A * O + 1 + A] if warm else None
+        value, strategy = self._solve(states, matrices, hints)
         k.scatter_flat(self.table, *self._shape, sessions, states, value, strategy)
 
     # -- saving and restoring (haml/persist.py) ------------------------------------
@@ -891,6 +907,13 @@ class MinimaxLearner:
         """``V(s) = val Q(s, ., .)`` of every session, ``(B, S)``, from this player's side."""
         self._check_reset()
         return self.v.copy()
+
+
+def _solve_with(solver, matrices, hints):
+    """``solver.solve(matrices)``, with ``hints`` for haml's own :class:`Simplex`."""
+    if hints is not None and type(solver) is Simplex:
+        return solver.solve(matrices, hints)
+    return solver.solve(matrices)
 
 
 def _refresh_period(heuristic) -> int | None:

@@ -11,8 +11,13 @@ tests start use numba's usual cache (``__pycache__`` beside the sources, or
 ``$NUMBA_CACHE_DIR``), the one a run on one process or an example uses too; every other
 worker, and the processes its tests start, a folder of its own, ``.pytest_cache/numba/gw1``
 (``$NUMBA_CACHE_DIR/gw1`` when that is set), filled on its first run and reused after.
+That folder is named after a hash of the package's sources
+(``.pytest_cache/numba/<hash>/gw1``): numba's cache does not notice a change in a function
+compiled into another file's (an inlined kernel, a callee whose signature changed), and a
+stale entry there can run the old machine code against the new work-space layout.
 """
 
+import hashlib
 import os
 import sys
 from pathlib import Path
@@ -23,10 +28,19 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+def _sources_hash() -> str:
+    """A short hash of every compiled module's source (haml/, games/, heuristics/)."""
+    digest = hashlib.sha1()
+    for folder in ("haml", "games", "heuristics"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
 _WORKER = os.environ.get("PYTEST_XDIST_WORKER")  # set before this file is imported
 if _WORKER and _WORKER != "gw0":
     _base = os.environ.get("NUMBA_CACHE_DIR") or str(ROOT / ".pytest_cache" / "numba")
-    os.environ["NUMBA_CACHE_DIR"] = str(Path(_base) / _WORKER)
+    os.environ["NUMBA_CACHE_DIR"] = str(Path(_base) / _sources_hash() / _WORKER)
     if "numba" in sys.modules:  # numba reads its settings when first imported
         import numba.core.config
 

@@ -140,7 +140,7 @@ def test_failed_compiled_solves_go_to_the_solver_object(threads):
 
     game = _failing_solves_game()
     q = np.random.default_rng(0).random((50, 4, 4))
-    assert simplex_batch(q, 1e-9, 1)[3] > 25  # most of these solves fail at one pivot
+    assert simplex_batch(q, 1e-9, 1, np.empty((0, 4)))[3] > 25  # most fail at one pivot
     heuristic = PolicyHeuristic.for_game(game, np.zeros(game.n_states, np.int64))
     runs, used = _both_paths(game, lambda: (
         MinimaxLearner(game, heuristic=heuristic, solvers=Simplex(max_pivots=1)),
@@ -409,3 +409,20 @@ def test_mixed_games_compile_with_the_bits_of_the_solver_objects(seed, n_session
     from haml.planner import player_plan
 
     assert player_plan(minimax_q(game), game, 0).act == "compiled"
+
+
+def test_the_warm_start_runs_compiled_with_the_bits_of_lock_step():
+    """Simplex's warm start (each update's solve from the state's last strategy) is the
+    same rule on both paths, on and off; and it is not ignored: on and off learn the same
+    values to rounding, not the same bits."""
+    game = soccer(moves="simultaneous")
+    tables = {}
+    for warm in (True, False):
+        def players(warm=warm):
+            return (hammq(game, _heuristic(game), solvers=Simplex(warm_start=warm)),
+                    minimax_q(game, player=1, solvers=Simplex(warm_start=warm)))
+        runs, used = _both_paths(game, players, n_games=20)
+        assert used
+        _assert_same(runs)
+        tables[warm] = runs[1][3]
+    assert not np.array_equal(tables[True], tables[False])

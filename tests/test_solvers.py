@@ -619,3 +619,72 @@ def test_lp_references_keep_their_accuracy_at_any_scale(name, width):
         span = m.max() - m.min()
         assert abs(v - float(exact_value)) <= 1e-8 * span
         assert (pi @ m).min() >= v - 1e-8 * span
+
+
+# --- the warm start (Simplex(warm_start=True), the default) --------------------------------
+
+
+@st.composite
+def hinted_games(draw):
+    """A payoff matrix and a hint: the optimal strategy of a nearby game (the matrix
+    before one entry moved, as after a Q update), or an arbitrary non-negative strategy."""
+    m = draw(payoff_matrices(max_actions=6))
+    A, O = m.shape
+    if draw(st.booleans()):
+        before = m.copy()
+        a, o = draw(st.integers(0, A - 1)), draw(st.integers(0, O - 1))
+        before[a, o] += draw(st.floats(-2.0, 2.0))
+        hint = Simplex(warm_start=False).solve(before[None])[1][0]
+    else:
+        hint = np.asarray(draw(st.lists(st.sampled_from([0.0, 0.25, 1.0]), min_size=A,
+                                        max_size=A)))
+    return m, hint
+
+
+@settings(max_examples=300, deadline=None)
+@given(hinted_games())
+def test_a_warm_start_gives_the_value_of_a_cold_one_certified(game):
+    """Whatever the hint, the answer is the LP's value, and the strategy guarantees it
+    (the hint can only choose among optimal strategies)."""
+    m, hint = game
+    v, pi = Simplex().solve(m[None], hint[None])
+    v_cold, _ = Simplex(warm_start=False).solve(m[None])
+    tol = TOL * scale(m)
+    assert abs(v[0] - v_cold[0]) <= tol
+    assert (pi[0] @ m).min() >= v[0] - tol
+    assert np.all(pi[0] >= 0) and abs(pi[0].sum() - 1) <= 1e-12
+
+
+def test_a_warm_start_keeps_the_hinted_optimum():
+    """Rows 0 and 2 are the same: both (1/2, 1/2, 0) and (0, 1/2, 1/2) are optimal. From
+    scratch the simplex gives the first; warm-started from the second, the second.
+    warm_start=False ignores the hint (the option is not ignored itself)."""
+    m = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]]])
+    hint = np.array([[0.0, 0.5, 0.5]])
+    _, cold = Simplex(warm_start=False).solve(m)
+    np.testing.assert_allclose(cold, [[0.5, 0.5, 0.0]], atol=1e-15)
+    v, warm = Simplex().solve(m, hint)
+    np.testing.assert_allclose(warm, hint, atol=1e-15)
+    assert abs(v[0] - 0.5) <= 1e-15
+    np.testing.assert_array_equal(Simplex(warm_start=False).solve(m, hint)[1], cold)
+
+
+def test_a_hint_off_the_support_falls_back_to_the_simplex():
+    """Matching pennies from a pure hint, and a 3x3 game from a hint whose support is not
+    the optimal one: the simplex's own answer."""
+    pennies = np.array([[[1.0, -1.0], [-1.0, 1.0]]])
+    np.testing.assert_array_equal(Simplex().solve(pennies, np.array([[1.0, 0.0]]))[1],
+                                  Simplex(warm_start=False).solve(pennies)[1])
+    rps = np.array([[[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]]])
+    v, pi = Simplex().solve(rps, np.array([[0.5, 0.5, 0.0]]))
+    np.testing.assert_allclose(pi, [[1 / 3, 1 / 3, 1 / 3]], atol=1e-12)
+    assert abs(v[0]) <= 1e-12
+
+
+@pytest.mark.parametrize("hints, message", [
+    (np.zeros((2, 2)), r"hints must have shape \(1, 2\)"),
+    (np.array([[np.nan, 1.0]]), "hints must be finite"),
+])
+def test_hints_are_checked(hints, message):
+    with pytest.raises(ValueError, match=message):
+        Simplex().solve(np.eye(2)[None], hints)

@@ -74,6 +74,7 @@ class PlayerSettings(NamedTuple):
     per_session: bool
     solver_code: int  # 0 MaxMin, 1 Simplex, 2 by mover
     max_pivots: int
+    warm_start: bool  # eq. 2 after an update from the state's last strategy (Simplex's)
     handle: int  # the solver object of a failed compiled solve (register_solver)
     heuristic: bool
     rate_code: int  # 0 constant, 1 exponential decay on the steps
@@ -158,6 +159,7 @@ class PlayerKernel:
     solver_code: int = 0
     tol: float = 0.0
     max_pivots: int = 0
+    warm_start: bool = False
     discount: float = 0.0
     rate: tuple = (0, 0.0, 1.0)
     solver: object = None
@@ -184,7 +186,8 @@ class PlayerKernel:
         f = self.xi, self.epsilon
         settings = PlayerSettings(
             int(self.kind), int(self.n_actions), int(self.other_actions),
-            bool(self.per_session), int(self.solver_code), int(self.max_pivots), int(handle),
+            bool(self.per_session), int(self.solver_code), int(self.max_pivots),
+            bool(self.warm_start), int(handle),
             bool(self.heuristic), int(self.rate[0]), float(self.tol), float(self.discount),
             float(self.rate[1]), float(compiled_log(float(self.rate[2]))),
             *(tuple(float(x) for x in form) for form in f))
@@ -271,10 +274,12 @@ def _simplex_here(p, role, s):
 
 
 @numba.njit(cache=True, inline="always")
-def _solve(p, row, m3, work, basis, strategy, simplex):
-    """Value of the flat scores ``row`` into ``strategy`` by the player's compiled solver,
-    or by its solver object when the compiled solve fails (which raises or resolves it)."""
-    ok, value = solve_one(row, m3, simplex, p.tol, p.max_pivots, work, basis, strategy)
+def _solve(p, row, m3, work, basis, strategy, simplex, hint):
+    """Value of the flat scores ``row`` into ``strategy`` by the player's compiled solver
+    (eq. 2 warm-started from ``hint`` if it is not empty), or by its solver object when
+    the compiled solve fails (which raises or resolves it)."""
+    ok, value = solve_one(row, m3, simplex, p.tol, p.max_pivots, work, basis, strategy,
+                          hint)
     if ok:
         return value
     return _fallback(p.handle, m3, strategy)
@@ -305,7 +310,7 @@ def _act(p, table, role, policy, margins, probs, b, s, n_steps, n_games, u0, u1,
             for i in range(c):
                 mf[i] = table[b, s, i]
             add_margins_one(mf, policy[s], A, O, xi, margins[b, s])
-            _solve(p, mf, m3, work, basis, strategy, _simplex_here(p, role, s))
+            _solve(p, mf, m3, work, basis, strategy, _simplex_here(p, role, s), strategy[:0])
             return epsilon_greedy_one(strategy, epsilon, u0, u1)
     # no suggestion (or xi = 0): the scores are Q, whose maximin strategy every update keeps
     return epsilon_greedy_one(table[b, s, c + 1:c + 1 + A], epsilon, u0, u1)
@@ -321,7 +326,10 @@ def _observe(p, table, role, n_steps, b, s, a, o, r, s2, terminal, m3, work, bas
     alpha = learning_rate_one(p.rate_code, p.r0, p.log_r1, n_steps)
     target = minimax_target_one(table, c, b, r, s2, terminal, p.discount)
     slice_update(table, A, O, role, b, s, a, o, target, alpha)
-    value = _solve(p, table[b, s], m3, work, basis, strategy, _simplex_here(p, role, s))
+    # eq. 2 warm-started from the state's strategy before this update (still stored)
+    hint = table[b, s, c + 1:c + 1 + A] if p.warm_start else strategy[:0]
+    value = _solve(p, table[b, s], m3, work, basis, strategy, _simplex_here(p, role, s),
+                   hint)
     store_solution(table, b, s, c, value, strategy)
 
 

@@ -22,6 +22,9 @@ _RATIO_TIE_TOL = 1e-13  # ratios this close are ties, broken by Bland's rule
 # nearly singular bases (nearly identical rows) lose digits in the Gauss-Jordan pivots.
 _REFINE_GAP = 1e-14
 _REFINE_ROUNDS = 3
+# A warm start's square game with a smaller pivot (its entries shifted to at least 1, so
+# relative to them) is singular: the simplex solves the game instead.
+_SINGULAR = 1e-9
 
 
 @numba.njit(cache=True, inline="always")
@@ -31,7 +34,7 @@ def _shifted(m, i, a, o, lo, width):
     return (m[i, a, o] - lo) / width + 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _pivot_to_optimum(m, i, lo, width, t, basis, max_pivots):
     """Dense-tableau simplex on the column player's LP of game ``i``.
 
@@ -100,8 +103,8 @@ def _pivot_to_optimum(m, i, lo, width, t, basis, max_pivots):
         bland |= best <= _RATIO_TIE_TOL
 
 
-@numba.njit(cache=True)
-def _refine(m, i, lo, width, t, basis, y_basic, x):
+@numba.njit(cache=True, _nrt=False)
+def _refine(m, i, lo, width, t, basis, y_basic, x, r, s):
     """One round of iterative refinement of the basic solution and its prices.
 
     Residuals are computed on the exact ``P`` and corrected with the tableau's ``B^-1``
@@ -109,8 +112,8 @@ def _refine(m, i, lo, width, t, basis, y_basic, x):
     """
     A = t.shape[0] - 1
     O = t.shape[1] - A - 1
-    r = np.ones(A)
-    s = np.empty(A)
+    for a in range(A):
+        r[a] = 1.0
     for k in range(A):
         j = basis[k]
         if j < O:
@@ -135,7 +138,7 @@ def _refine(m, i, lo, width, t, basis, y_basic, x):
         x[a] += d
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _certify(m, i, basis, y_basic, x, pi, q):
     """Both players' strategies from ``(y_B, x)`` and their duality gap on the original M.
 
@@ -179,51 +182,207 @@ def _certify(m, i, basis, y_basic, x, pi, q):
 @numba.njit(cache=True)
 def simplex_work(A, O):
     """The work space of :func:`simplex_one` for ``(A, O)`` games: ``(work, basis)``."""
-    return np.empty((A + 1) * (O + A + 1) + 3 * A + O), np.empty(A, np.int64)
+    k = min(A, O)  # the largest square support of a warm start
+    return (np.empty((A + 1) * (O + A + 1) + 5 * A + 3 * O + 3 * k + k * k),
+            np.empty(A + O + k, np.int64))
 
 
-@numba.njit(cache=True)
-def simplex_one(m, i, tol, max_pivots, work, basis, strategy):
+@numba.njit(cache=True, _nrt=False)
+def _equalisers(g, k, perm, dinv, u, z):
+    """For the square ``k x k`` game ``B`` in ``g`` (row-major, overwritten by its LU
+    factors), ``u = B^-1 1`` and ``z = B^-T 1``: the unnormalised strategies that make the
+    rows equal (the column player's, ``y = u / sum u``) and the columns equal (the row
+    player's, ``x = z / sum z``). One LU with partial pivoting, ``P B = L U``, serves both:
+    ``L U u = P 1 = 1`` and ``U^T L^T (P z) = 1``. False if a pivot is below
+    :data:`_SINGULAR` (``B``'s entries are at least 1)."""
+    for r in range(k):
+        perm[r] = r
+    for c in range(k):
+        p = c
+        best = abs(g[c * k + c])
+        for r in range(c + 1, k):
+            v = abs(g[r * k + c])
+            if v > best:
+                best = v
+                p = r
+        if not best > _SINGULAR:
+            return False
+        if p != c:
+            for j in range(k):
+                tmp = g[c * k + j]
+                g[c * k + j] = g[p * k + j]
+                g[p * k + j] = tmp
+            tmp_i = perm[c]
+            perm[c] = perm[p]
+            perm[p] = tmp_i
+        inv = 1.0 / g[c * k + c]
+        dinv[c] = inv
+        for r in range(c + 1, k):
+            f = g[r * k + c] * inv
+            g[r * k + c] = f
+            for j in range(c + 1, k):
+                g[r * k + j] -= f * g[c * k + j]
+    # L U u = 1: forward (unit L), then backward
+    for r in range(k):
+        acc = 1.0
+        for j in range(r):
+            acc -= g[r * k + j] * u[j]
+        u[r] = acc
+    for r in range(k - 1, -1, -1):
+        acc = u[r]
+        for j in range(r + 1, k):
+            acc -= g[r * k + j] * u[j]
+        u[r] = acc * dinv[r]
+    # U^T w = 1 forward, L^T q = w backward, z[perm[r]] = q[r] (q in dinv's place: done)
+    for r in range(k):
+        acc = 1.0
+        for j in range(r):
+            acc -= g[j * k + r] * z[j]
+        z[r] = acc * dinv[r]
+    for r in range(k - 1, -1, -1):
+        acc = z[r]
+        for j in range(r + 1, k):
+            acc -= g[j * k + r] * z[j]
+        z[r] = acc
+    for r in range(k):
+        dinv[perm[r]] = z[r]
+    for r in range(k):
+        z[r] = dinv[r]
+    return True
+
+
+@numba.njit(cache=True, _nrt=False)
+def _from_support(m, i, hint, lo, scale, work, idx, strategy):
+    """Warm start: eq. 2 on the support of ``hint``, a strategy of the row player that was
+    optimal for a nearby game (the state's last one). ``(ok, value)``; when ``ok`` the
+    maximin strategy is in ``strategy`` and certified on ``M`` to within
+    :data:`_REFINE_GAP`, as tight as the simplex's own refined answers.
+
+    The rows are the hint's support ``R`` (``k = |R| >= 2``); the columns ``C`` the ``k``
+    where the hint concedes least on the new ``M`` (ties to the lower index). On the
+    square ``R x C`` the row strategy that makes the columns of ``C`` equal and the
+    column strategy that makes the rows of ``R`` equal follow from one LU factorisation
+    (:func:`_equalisers`). They are accepted only if both strategies are
+    non-negative and the duality gap on the whole of ``M`` is at most ``_REFINE_GAP``
+    (relative): then they are optimal whatever the hint was, and the hint only decided
+    which optimum, where there are several. Anything else (a support that changed, a
+    singular system, a gap) returns False, and the simplex solves the game from scratch.
+    """
+    A, O = m.shape[1], m.shape[2]
+    k = 0
+    for a in range(A):
+        if hint[a] > 0.0:
+            idx[k] = a
+            k += 1
+    if k < 2 or k > O:
+        return False, 0.0
+    w = work[:O]
+    y = work[O:2 * O]
+    u = work[2 * O:2 * O + k]
+    z = work[2 * O + k:2 * O + 2 * k]
+    dinv = work[2 * O + 2 * k:2 * O + 3 * k]
+    g = work[2 * O + 3 * k:2 * O + 3 * k + k * k]
+    rows = idx[:k]
+    cols = idx[A:A + k]
+    perm = idx[A + O:A + O + k]
+    for o in range(O):
+        acc = 0.0
+        for j in range(k):
+            acc += hint[idx[j]] * m[i, idx[j], o]
+        w[o] = acc
+    for j in range(k):
+        best = -1
+        for o in range(O):
+            if w[o] < np.inf and (best < 0 or w[o] < w[best]):
+                best = o
+        cols[j] = best
+        w[best] = np.inf
+    for r in range(k):
+        for j in range(k):
+            g[r * k + j] = m[i, rows[r], cols[j]] - lo + 1.0
+    if not _equalisers(g, k, perm, dinv, u, z):
+        return False, 0.0
+    for a in range(A):
+        strategy[a] = 0.0
+    for o in range(O):
+        y[o] = 0.0
+    sx = 0.0
+    sy = 0.0
+    for r in range(k):
+        if not (z[r] >= 0.0 and u[r] >= 0.0):
+            return False, 0.0
+        strategy[rows[r]] = z[r]
+        sx += z[r]
+        y[cols[r]] = u[r]
+        sy += u[r]
+    if not (sx > 0.0 and sy > 0.0):
+        return False, 0.0
+    for a in range(A):
+        strategy[a] /= sx
+    for o in range(O):
+        y[o] /= sy
+    g_row = np.inf
+    for o in range(O):
+        v = 0.0
+        for r in range(k):
+            v += strategy[rows[r]] * m[i, rows[r], o]
+        g_row = min(g_row, v)
+    g_col = -np.inf
+    for a in range(A):
+        v = 0.0
+        for j in range(k):
+            v += m[i, a, cols[j]] * y[cols[j]]
+        g_col = max(g_col, v)
+    if not g_col - g_row <= _REFINE_GAP * scale:
+        return False, 0.0
+    return True, g_row
+
+
+@numba.njit(cache=True, _nrt=False)
+def simplex_one(m, i, tol, max_pivots, work, basis, strategy, hint):
     """Solve and certify game ``i`` of ``m (N, A, O)`` (eq. 2) into ``strategy (A,)``.
 
     Returns ``(status, value)``; for a failed game the value holds the duality gap or the
-    pivot count instead. ``work`` and ``basis`` come from :func:`simplex_work`. The one
-    definition every compiled path shares.
+    pivot count instead. ``work`` and ``basis`` come from :func:`simplex_work`. ``hint``
+    is the row player's last optimal strategy of a nearby game (``(A,)``: a warm start
+    from its support, :func:`_from_support`) or empty (none: solved from scratch). The
+    one definition every compiled path shares; it allocates nothing (compiled without
+    reference counting: the views of ``work`` cost nothing).
     """
     A, O = m.shape[1], m.shape[2]
     size = (A + 1) * (O + A + 1)
-    t = work[:size].reshape((A + 1, O + A + 1))
-    y_basic = work[size:size + A]
-    x = work[size + A:size + 2 * A]
-    pi = work[size + 2 * A:size + 3 * A]
-    q = work[size + 3 * A:]
     for a in range(A):
         strategy[a] = 0.0
-    # Finiteness, range, pure max-min (on row a_star) and min-max.
-    finite = True
-    lo = np.inf
-    hi = -np.inf
+    # Finiteness, range, pure max-min (on row a_star) and min-max in one pass, whose
+    # chains of comparisons are one row or one column long (v * 0 is 0 for a finite v,
+    # NaN for an infinite or NaN one: no branch on the entries)
+    col_max = work[size + 3 * A:size + 3 * A + O]
+    nonfinite = 0.0
+    for o in range(O):
+        col_max[o] = -np.inf
     maxmin = -np.inf
+    lo = np.inf
     a_star = 0
     for a in range(A):
         worst = np.inf
+        bad = 0.0
         for o in range(O):
             v = m[i, a, o]
-            finite &= np.isfinite(v)
-            lo = min(lo, v)
-            hi = max(hi, v)
+            bad += v * 0.0
             worst = min(worst, v)
+            col_max[o] = max(col_max[o], v)
+        nonfinite += bad
+        lo = min(lo, worst)
         if worst > maxmin:
             maxmin = worst
             a_star = a
-    if not finite:
+    if nonfinite != 0.0:
         return NONFINITE, 0.0
     minmax = np.inf
+    hi = -np.inf
     for o in range(O):
-        best = -np.inf
-        for a in range(A):
-            best = max(best, m[i, a, o])
-        minmax = min(minmax, best)
+        minmax = min(minmax, col_max[o])
+        hi = max(hi, col_max[o])
     # max-min <= V <= min-max always; equality is a pure saddle point. This covers
     # one row, one column and constant matrices exactly, with no arithmetic.
     if maxmin >= minmax:
@@ -231,17 +390,31 @@ def simplex_one(m, i, tol, max_pivots, work, basis, strategy):
         return OK, maxmin
 
     width = hi - lo
+    scale = max(1.0, hi, -lo)
+    if hint.shape[0] == A:
+        ok, value = _from_support(m, i, hint, lo, scale, work[size + 5 * A + O:], basis,
+                                  strategy)
+        if ok:
+            return OK, value
+        for a in range(A):
+            strategy[a] = 0.0
+    t = work[:size].reshape((A + 1, O + A + 1))
+    y_basic = work[size:size + A]
+    x = work[size + A:size + 2 * A]
+    pi = work[size + 2 * A:size + 3 * A]
+    q = work[size + 3 * A:size + 3 * A + O]
+    r = work[size + 3 * A + O:size + 4 * A + O]
+    s = work[size + 4 * A + O:size + 5 * A + O]
     code, pivots = _pivot_to_optimum(m, i, lo, width, t, basis, max_pivots)
     if code != OK:
         return code, float(pivots)
     for k in range(A):
         y_basic[k] = t[k, O + A]
         x[k] = t[A, O + k]
-    scale = max(1.0, hi, -lo)
     g_row, gap = _certify(m, i, basis, y_basic, x, pi, q)
     rounds = 0
     while gap > _REFINE_GAP * scale and rounds < _REFINE_ROUNDS:
-        _refine(m, i, lo, width, t, basis, y_basic, x)
+        _refine(m, i, lo, width, t, basis, y_basic, x, r, s)
         g_row, gap = _certify(m, i, basis, y_basic, x, pi, q)
         rounds += 1
     if not gap <= tol * scale:
@@ -252,12 +425,15 @@ def simplex_one(m, i, tol, max_pivots, work, basis, strategy):
 
 
 @numba.njit(cache=True)
-def simplex_batch(m, tol, max_pivots):
+def simplex_batch(m, tol, max_pivots, hints):
     """Solve and certify every game of ``m (N, A, O)`` (eq. 2); see :class:`Simplex`.
 
-    Returns ``value, strategy, status, n_failed``: ``status[i]`` is a code above; for a
-    failed game ``value[i]`` holds the duality gap or the pivot count instead of a value.
+    ``hints`` is ``(N, A)``, each game's warm start (see :func:`simplex_one`), or
+    ``(0, A)`` for none. Returns ``value, strategy, status, n_failed``: ``status[i]`` is a
+    code above; for a failed game ``value[i]`` holds the duality gap or the pivot count
+    instead of a value.
     """
+    warm = hints.shape[0] == m.shape[0]
     n, A, O = m.shape
     value = np.empty(n)
     strategy = np.zeros((n, A))
@@ -266,7 +442,8 @@ def simplex_batch(m, tol, max_pivots):
     # One allocation for all the work space: allocations dominate a call on a few games.
     work, basis = simplex_work(A, O)
     for i in range(n):
-        code, v = simplex_one(m, i, tol, max_pivots, work, basis, strategy[i])
+        code, v = simplex_one(m, i, tol, max_pivots, work, basis, strategy[i],
+                              hints[i] if warm else strategy[i, :0])
         status[i] = code
         value[i] = v
         if code != OK:

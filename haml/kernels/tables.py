@@ -37,11 +37,13 @@ def store_solution(t, b, s, c, value, strategy):
 
 
 @numba.njit(cache=True, inline="always")
-def solve_one(row, m3, simplex, tol, max_pivots, work, basis, strategy):
+def solve_one(row, m3, simplex, tol, max_pivots, work, basis, strategy, hint):
     """Eq. 3 (``simplex`` False) or eq. 2 on the flat scores ``row[:A*O]`` of one state,
     ``A, O`` from the work matrix ``m3 (1, A, O)``: ``(ok, value)``, the strategy in
-    ``strategy (A,)`` (eq. 3's one-hot on the argmax). When ``ok`` is False, ``m3[0]``
-    holds the scores for the solver object, which resolves or raises."""
+    ``strategy (A,)`` (eq. 3's one-hot on the argmax). ``hint`` is eq. 2's warm start,
+    the state's last strategy (``(A,)``, before the update that changed its Q), or empty
+    (:func:`haml.kernels.simplex.simplex_one`). When ``ok`` is False, ``m3[0]`` holds the
+    scores for the solver object, which resolves or raises."""
     A, O = m3.shape[1], m3.shape[2]
     c = A * O
     value = 0.0
@@ -57,7 +59,7 @@ def solve_one(row, m3, simplex, tol, max_pivots, work, basis, strategy):
         mf[i] = row[i]
     if not simplex:
         return False, value
-    code, value = simplex_one(m3, 0, tol, max_pivots, work, basis, strategy)
+    code, value = simplex_one(m3, 0, tol, max_pivots, work, basis, strategy, hint)
     return code == OK, value
 
 
@@ -393,14 +395,16 @@ MAXMIN, SIMPLEX, BY_MOVER = 0, 1, 2
 
 
 @numba.njit(cache=True)
-def solve_batch(m, solver, tol, max_pivots, kinds):
+def solve_batch(m, solver, tol, max_pivots, kinds, hints):
     """The built-in solvers on ``m (N, A, O)``: value, strategy, failure flags, and count.
 
     Row ``i`` is solved by :func:`solve_one`: eq. 3 (MaxMin) for ``solver == MAXMIN``,
     eq. 2 (Simplex) for ``solver == SIMPLEX``, and with ``solver == BY_MOVER`` MaxMin
-    where ``kinds[i] == 0`` and Simplex where ``kinds[i] == 1``. A failed row is flagged
+    where ``kinds[i] == 0`` and Simplex where ``kinds[i] == 1``; eq. 2 warm-started from
+    ``hints[i]`` when ``hints`` is ``(N, A)`` (``(0, A)``: none). A failed row is flagged
     for the solver object, which resolves or raises."""
     n, A, O = m.shape
+    warm = hints.shape[0] == n
     value = np.empty(n)
     strategy = np.zeros((n, A))
     failed = np.zeros(n, np.bool_)
@@ -411,7 +415,7 @@ def solve_batch(m, solver, tol, max_pivots, kinds):
     for i in range(n):
         simplex = solver == SIMPLEX or (solver == BY_MOVER and kinds[i] != 0)
         ok, value[i] = solve_one(mf[i], m3, simplex, tol, max_pivots, work, basis,
-                                 strategy[i])
+                                 strategy[i], hints[i] if warm else strategy[i, :0])
         if not ok:
             failed[i] = True
             n_failed += 1
@@ -446,7 +450,8 @@ def act_fused(t, A, O, states, use_cached, policy, margins, xi, solver, tol, max
             for j in range(k):
                 sub[j] = m[rows[j]]
                 kinds[j] = 1 if role[states[rows[j]]] == 2 else 0
-            _, sub_strategy, _, n_failed = solve_batch(sub, solver, tol, max_pivots, kinds)
+            _, sub_strategy, _, n_failed = solve_batch(sub, solver, tol, max_pivots, kinds,
+                                                       np.empty((0, A)))  # no warm start
             for j in range(k):
                 strategy[rows[j]] = sub_strategy[j]
     return epsilon_greedy_batch(strategy, epsilon, u), m, n_failed
@@ -454,14 +459,16 @@ def act_fused(t, A, O, states, use_cached, policy, margins, xi, solver, tol, max
 
 @numba.njit(cache=True)
 def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, rate, r0, r1,
-                  alpha, mask, solver, tol, max_pivots, games, truncated):
-    """Table 1 in one call: update Q, re-solve the updated states, store V and pi, count
-    the steps and the finished games.
+                  alpha, mask, solver, tol, max_pivots, warm, games, truncated):
+    """Table 1 in one call: update Q, re-solve the updated states (eq. 2 warm-started from
+    each state's last strategy when ``warm``), store V and pi, count the steps and the
+    finished games.
 
     The learning rate is ``r0`` (``rate == 0``, constant), ``r0 * r1**steps`` (``rate ==
     1``, exponential decay on the session's steps) or ``alpha (B,)`` (``rate == 2``).
-    Rows whose solve failed are not stored; the caller re-solves them from the returned
-    matrices.
+    Only the sessions of ``mask`` are re-solved and stored (the others' Q did not change).
+    Rows whose solve failed are not stored (``failed``); the caller re-solves them from
+    the returned matrices.
     """
     if rate != 2:
         alpha = np.empty(s.shape[0])
@@ -469,14 +476,29 @@ def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, rate, r
         for b in range(s.shape[0]):
             alpha[b] = learning_rate_one(rate, r0, log_r1, steps[b])
     m = minimax_update_gather(t, A, O, role, s, a, o, r, s2, terminal, gamma, alpha, mask)
-    kinds = np.empty(s.shape[0], np.int64)
-    for b in range(s.shape[0]):
-        kinds[b] = 1 if role[s[b]] == 2 else 0
-    value, strategy, failed, n_failed = solve_batch(m, solver, tol, max_pivots, kinds)
+    n = s.shape[0]
     c = A * O
-    for b in range(s.shape[0]):
-        if not failed[b]:
-            store_solution(t, b, s[b], c, value[b], strategy[b])
+    rows = np.flatnonzero(mask)
+    sub = np.empty((rows.shape[0], A, O))
+    kinds = np.empty(rows.shape[0], np.int64)
+    hints = np.empty((rows.shape[0] if warm else 0, A))
+    for j in range(rows.shape[0]):
+        b = rows[j]
+        sub[j] = m[b]
+        kinds[j] = 1 if role[s[b]] == 2 else 0
+        if warm:
+            for i in range(A):
+                hints[j, i] = t[b, s[b], c + 1 + i]
+    value, strategy, sub_failed, n_failed = solve_batch(sub, solver, tol, max_pivots, kinds,
+                                                        hints)
+    failed = np.zeros(n, np.bool_)
+    for j in range(rows.shape[0]):
+        b = rows[j]
+        if sub_failed[j]:
+            failed[b] = True
+        else:
+            store_solution(t, b, s[b], c, value[j], strategy[j])
+    for b in range(n):
         if mask[b]:
             steps[b] += 1
             if terminal[b] or truncated[b]:
@@ -501,7 +523,7 @@ def refresh_table(t, A, O, solver, tol, max_pivots, role):
     for b in range(B):
         for s in range(S):
             ok, value = solve_one(t[b, s], m3, solver == 1 or (solver == 2 and role[s] == 2),
-                                  tol, max_pivots, work, basis, strategy)
+                                  tol, max_pivots, work, basis, strategy, strategy[:0])
             if not ok:
                 failed[b, s] = True
                 continue

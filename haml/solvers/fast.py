@@ -77,6 +77,17 @@ class Simplex:
     exact_fallback : bool
         Solve failed matrices exactly in rational arithmetic (milliseconds each) instead
         of raising :class:`SolverError`.
+    warm_start : bool
+        Start from a hint where one is given (``solve(payoffs, hints)``; a learner gives
+        each state's last strategy when an update changed its Q): the square system on
+        the hint's support (its rows, and as many columns where it concedes least) is
+        solved directly, and kept only if it passes the same certificate, with the gap
+        of a refined simplex answer (1e-14 relative); otherwise the simplex runs from
+        scratch. Cheaper than the simplex's pivots where the support has not changed,
+        which is most updates (``benchmarks/throughput.py --moves simultaneous
+        --cold-simplex`` measures the loop with and without). Where a game has
+        several optimal strategies, the warm start keeps the one on the hint's support:
+        the answers are as exact, but not the same bits as ``warm_start=False``.
 
     Raises
     ------
@@ -91,11 +102,24 @@ class Simplex:
     max_pivots: int = attrs.field(default=10_000, validator=_positive_int)
     exact_fallback: bool = attrs.field(default=True,
                                        validator=attrs.validators.instance_of(bool))
+    warm_start: bool = attrs.field(default=True, validator=attrs.validators.instance_of(bool))
 
-    def solve(self, payoffs):
-        """Value ``(N,)`` and maximin strategy ``(N, A)`` of ``payoffs (N, A, O)`` (eq. 2)."""
+    def solve(self, payoffs, hints=None):
+        """Value ``(N,)`` and maximin strategy ``(N, A)`` of ``payoffs (N, A, O)`` (eq. 2).
+
+        ``hints``: ``(N, A)`` row strategies to warm-start from (see ``warm_start``;
+        ignored when it is False), or None."""
         m = as_payoffs(payoffs)
-        value, strategy, status, n_failed = simplex_batch(m, self.tol, self.max_pivots)
+        n, A = m.shape[0], m.shape[1]
+        if hints is None or not self.warm_start:
+            h = np.empty((0, A))
+        else:
+            h = np.ascontiguousarray(hints, dtype=np.float64)
+            if h.shape != (n, A):
+                raise ValueError(f"hints must have shape {(n, A)} (N, A), got {h.shape}")
+            if not np.isfinite(h).all():
+                raise ValueError("hints must be finite")
+        value, strategy, status, n_failed = simplex_batch(m, self.tol, self.max_pivots, h)
         if n_failed:
             self._resolve_failures(m, value, strategy, status)
         return value, strategy

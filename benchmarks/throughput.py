@@ -15,12 +15,12 @@ the same experiment as one monolithic compiled loop, run in the same run, and ea
 gains the ratio ``haml / reference``: compare ratios, not absolute figures (the machine
 is shared).
 
-``--cold-simplex`` also measures the learner with ``Simplex(warm_start=False)`` (every
-eq. 2 solve from scratch) in the same run, for the warm start's ratio (simultaneous
-moves: alternating soccer has no state where both move).
+``--warm-simplex`` also measures the learner with ``Simplex(warm_start=True)`` (each
+update's eq. 2 solve from the state's last strategy) in the same run, for the warm
+start's ratio (simultaneous moves: alternating soccer has no state where both move).
 
 Run:  python benchmarks/throughput.py [--sessions 1 30 1000] [--moves alternating]
-          [--threads 1 2] [--lock-step] [--cold-simplex]
+          [--threads 1 2] [--lock-step] [--warm-simplex]
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ DEFAULT_REFERENCE = ROOT / "benchmarks" / "reference_loop.py"
 
 
 def measure(n_sessions: int, moves: str, min_steps: int, threads: int = 1,
-            seed: int = 0, compiled: bool = True, warm_start: bool = True) -> dict:
+            seed: int = 0, compiled: bool = True, warm_start: bool = False) -> dict:
     """Session-steps per second of HAMMQ vs random at ``n_sessions`` sessions.
 
     Timed: ``play`` with the players' reset (Q of every session drawn, V and pi solved),
@@ -92,7 +92,7 @@ def reference(path: Path) -> float | None:
 
 
 def measure_in_new_process(n_sessions: int, moves: str, min_steps: int, threads: int,
-                           compiled: bool, warm_start: bool = True) -> dict:
+                           compiled: bool, warm_start: bool = False) -> dict:
     """:func:`measure` in a fresh Python process: each measurement pays for its own fresh
     memory (page faults of the Q tables), as a user's run does, whatever ran before it."""
     command = [sys.executable, str(Path(__file__).resolve()), "--one", moves, str(n_sessions),
@@ -116,8 +116,8 @@ def main() -> None:
     parser.add_argument("--lock-step", action="store_true",
                         help="also measure play(compiled=False), the lock-step path (one "
                              "thread)")
-    parser.add_argument("--cold-simplex", action="store_true",
-                        help="also measure Simplex(warm_start=False) (one thread)")
+    parser.add_argument("--warm-simplex", action="store_true",
+                        help="also measure Simplex(warm_start=True) (one thread)")
     parser.add_argument("--one", nargs=5, metavar=("MOVES", "B", "THREADS", "COMPILED", "WARM"),
                         help=argparse.SUPPRESS)  # one measurement, in this process
     args = parser.parse_args()
@@ -134,11 +134,11 @@ def main() -> None:
         print(json.dumps({"reference_session_steps_per_s": ref}))
     for moves in args.moves:
         for b in args.sessions:
-            runs = [(threads, True, True) for threads in args.threads]
+            runs = [(threads, True, False) for threads in args.threads]
             if args.lock_step:
-                runs.append((1, False, True))
-            if args.cold_simplex:
-                runs.append((1, True, False))
+                runs.append((1, False, False))
+            if args.warm_simplex:
+                runs.append((1, True, True))
             for threads, compiled, warm in runs:
                 row = measure_in_new_process(b, moves, args.min_steps, threads, compiled,
                                              warm)

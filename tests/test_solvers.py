@@ -621,7 +621,22 @@ def test_lp_references_keep_their_accuracy_at_any_scale(name, width):
         assert (pi @ m).min() >= v - 1e-8 * span
 
 
-# --- the warm start (Simplex(warm_start=True), the default) --------------------------------
+# --- the warm start (Simplex(warm_start=True); off by default) ----------------------------
+
+
+WARM = Simplex(warm_start=True)
+
+
+def test_the_warm_start_is_off_by_default_and_named_only_when_on():
+    """A learner's fingerprint holds its solver's repr: a default Simplex's is the one
+    earlier versions saved (their runs still load), and a warm one's differs (a warm run
+    does not resume as a cold one)."""
+    assert repr(Simplex()) == "Simplex(tol=1e-09, max_pivots=10000, exact_fallback=True)"
+    assert repr(WARM) == ("Simplex(tol=1e-09, max_pivots=10000, exact_fallback=True, "
+                          "warm_start=True)")
+    m = np.array([[[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]]])
+    np.testing.assert_array_equal(Simplex().solve(m, np.array([[0.0, 0.5, 0.5]]))[1],
+                                  Simplex().solve(m)[1])
 
 
 @st.composite
@@ -647,7 +662,7 @@ def test_a_warm_start_gives_the_value_of_a_cold_one_certified(game):
     """Whatever the hint, the answer is the LP's value, and the strategy guarantees it
     (the hint can only choose among optimal strategies)."""
     m, hint = game
-    v, pi = Simplex().solve(m[None], hint[None])
+    v, pi = WARM.solve(m[None], hint[None])
     v_cold, _ = Simplex(warm_start=False).solve(m[None])
     tol = TOL * scale(m)
     assert abs(v[0] - v_cold[0]) <= tol
@@ -663,7 +678,7 @@ def test_a_warm_start_keeps_the_hinted_optimum():
     hint = np.array([[0.0, 0.5, 0.5]])
     _, cold = Simplex(warm_start=False).solve(m)
     np.testing.assert_allclose(cold, [[0.5, 0.5, 0.0]], atol=1e-15)
-    v, warm = Simplex().solve(m, hint)
+    v, warm = WARM.solve(m, hint)
     np.testing.assert_allclose(warm, hint, atol=1e-15)
     assert abs(v[0] - 0.5) <= 1e-15
     np.testing.assert_array_equal(Simplex(warm_start=False).solve(m, hint)[1], cold)
@@ -673,10 +688,10 @@ def test_a_hint_off_the_support_falls_back_to_the_simplex():
     """Matching pennies from a pure hint, and a 3x3 game from a hint whose support is not
     the optimal one: the simplex's own answer."""
     pennies = np.array([[[1.0, -1.0], [-1.0, 1.0]]])
-    np.testing.assert_array_equal(Simplex().solve(pennies, np.array([[1.0, 0.0]]))[1],
+    np.testing.assert_array_equal(WARM.solve(pennies, np.array([[1.0, 0.0]]))[1],
                                   Simplex(warm_start=False).solve(pennies)[1])
     rps = np.array([[[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]]])
-    v, pi = Simplex().solve(rps, np.array([[0.5, 0.5, 0.0]]))
+    v, pi = WARM.solve(rps, np.array([[0.5, 0.5, 0.0]]))
     np.testing.assert_allclose(pi, [[1 / 3, 1 / 3, 1 / 3]], atol=1e-12)
     assert abs(v[0]) <= 1e-12
 
@@ -687,4 +702,4 @@ def test_a_hint_off_the_support_falls_back_to_the_simplex():
 ])
 def test_hints_are_checked(hints, message):
     with pytest.raises(ValueError, match=message):
-        Simplex().solve(np.eye(2)[None], hints)
+        WARM.solve(np.eye(2)[None], hints)

@@ -78,16 +78,19 @@ class Simplex:
         Solve failed matrices exactly in rational arithmetic (milliseconds each) instead
         of raising :class:`SolverError`.
     warm_start : bool
-        Start from a hint where one is given (``solve(payoffs, hints)``; a learner gives
-        each state's last strategy when an update changed its Q): the square system on
+        Off by default. Start from a hint where one is given (``solve(payoffs, hints)``;
+        a learner gives each state's last strategy when an update changed its Q): the
+        square system on
         the hint's support (its rows, and as many columns where it concedes least) is
         solved directly, and kept only if it passes the same certificate, with the gap
         of a refined simplex answer (1e-14 relative); otherwise the simplex runs from
-        scratch. Cheaper than the simplex's pivots where the support has not changed,
-        which is most updates (``benchmarks/throughput.py --moves simultaneous
-        --cold-simplex`` measures the loop with and without). Where a game has
-        several optimal strategies, the warm start keeps the one on the hint's support:
-        the answers are as exact, but not the same bits as ``warm_start=False``.
+        scratch. Where a game has several optimal strategies, the warm start keeps the
+        one on the hint's support: the answers are as exact, but not the same bits as
+        ``warm_start=False``. On simultaneous soccer about 60 % of the updates' solves
+        keep their support, but the session loop gains only about 1.1 times
+        (``benchmarks/throughput.py --moves simultaneous --warm-simplex``; most solves
+        are pure saddle points, found before either method runs), which is why it is
+        not the default: the default keeps the results of earlier versions bit for bit.
 
     Raises
     ------
@@ -102,7 +105,15 @@ class Simplex:
     max_pivots: int = attrs.field(default=10_000, validator=_positive_int)
     exact_fallback: bool = attrs.field(default=True,
                                        validator=attrs.validators.instance_of(bool))
-    warm_start: bool = attrs.field(default=True, validator=attrs.validators.instance_of(bool))
+    warm_start: bool = attrs.field(default=False, validator=attrs.validators.instance_of(bool),
+                                   repr=False)
+
+    def __repr__(self) -> str:
+        # warm_start is shown only when on: the repr is the learner's fingerprint of its
+        # solver (haml.persist), and a saved run of a cold Simplex must still load
+        base = (f"Simplex(tol={self.tol!r}, max_pivots={self.max_pivots!r}, "
+                f"exact_fallback={self.exact_fallback!r}")
+        return base + (", warm_start=True)" if self.warm_start else ")")
 
     def solve(self, payoffs, hints=None):
         """Value ``(N,)`` and maximin strategy ``(N, A)`` of ``payoffs (N, A, O)`` (eq. 2).

@@ -170,10 +170,11 @@ class PlayerKernel:
     def scratch(self) -> tuple:
         """The work arrays :func:`run_session` needs for this player, one set per call
         (the loop allocates nothing): ``(work, basis)`` of the simplex, the scores
-        ``(1, A, O)`` and a strategy ``(A,)``."""
+        ``(1, A, O)``, a strategy ``(A,)`` and the scores' flat view ``(A * O,)``."""
         A, O = max(self.n_actions, 1), max(self.other_actions, 1)
         work, basis = simplex_work(A, O)
-        return work, basis, np.empty((1, A, O)), np.empty(A)
+        scores = np.empty((1, A, O))
+        return work, basis, scores, np.empty(A), scores.reshape(A * O)
 
     @property
     def draws(self) -> int:
@@ -274,11 +275,11 @@ def _simplex_here(p, role, s):
 
 
 @numba.njit(cache=True, inline="always")
-def _solve(p, row, m3, work, basis, strategy, simplex, hint):
+def _solve(p, row, m3, mf, work, basis, strategy, simplex, hint):
     """Value of the flat scores ``row`` into ``strategy`` by the player's compiled solver
     (eq. 2 warm-started from ``hint`` if it is not empty), or by its solver object when
     the compiled solve fails (which raises or resolves it)."""
-    ok, value = solve_one(row, m3, simplex, p.tol, p.max_pivots, work, basis, strategy,
+    ok, value = solve_one(row, m3, mf, simplex, p.tol, p.max_pivots, work, basis, strategy,
                           hint)
     if ok:
         return value
@@ -292,8 +293,8 @@ def _seen(observation, s):
 
 
 @numba.njit(cache=True, inline="always")
-def _act(p, table, role, policy, margins, probs, b, s, n_steps, n_games, u0, u1, m3, work,
-         basis, strategy):
+def _act(p, table, role, policy, margins, probs, b, s, n_steps, n_games, u0, u1, m3, mf,
+         work, basis, strategy):
     """The action of a fixed policy or a learner (settings ``p``, arrays after it) in its
     state ``s`` of session ``b`` (eq. 5 and eq. 4 for a learner, with xi and epsilon from
     their schedules at the session's steps or games) from its uniforms of the step,
@@ -306,18 +307,18 @@ def _act(p, table, role, policy, margins, probs, b, s, n_steps, n_games, u0, u1,
     if p.heuristic and policy[s] >= 0:
         xi = schedule_value(p.xi_form, n_games if p.xi_form[4] else n_steps)
         if xi != 0.0:  # eq. 5: the maximin strategy of Q + xi H
-            mf = m3.reshape(c)
             for i in range(c):
                 mf[i] = table[b, s, i]
             add_margins_one(mf, policy[s], A, O, xi, margins[b, s])
-            _solve(p, mf, m3, work, basis, strategy, _simplex_here(p, role, s), strategy[:0])
+            _solve(p, mf, m3, mf, work, basis, strategy, _simplex_here(p, role, s),
+                   strategy[:0])
             return epsilon_greedy_one(strategy, epsilon, u0, u1)
     # no suggestion (or xi = 0): the scores are Q, whose maximin strategy every update keeps
     return epsilon_greedy_one(table[b, s, c + 1:c + 1 + A], epsilon, u0, u1)
 
 
 @numba.njit(cache=True, inline="always")
-def _observe(p, table, role, n_steps, b, s, a, o, r, s2, terminal, m3, work, basis,
+def _observe(p, table, role, n_steps, b, s, a, o, r, s2, terminal, m3, mf, work, basis,
              strategy):
     """Table 1 for session ``b``, whose learner has taken ``n_steps`` steps, in its own
     states ``s`` and ``s2``: update Q, re-solve the state, store V and pi."""
@@ -328,7 +329,7 @@ def _observe(p, table, role, n_steps, b, s, a, o, r, s2, terminal, m3, work, bas
     slice_update(table, A, O, role, b, s, a, o, target, alpha)
     # eq. 2 warm-started from the state's strategy before this update (still stored)
     hint = table[b, s, c + 1:c + 1 + A] if p.warm_start else strategy[:0]
-    value = _solve(p, table[b, s], m3, work, basis, strategy, _simplex_here(p, role, s),
+    value = _solve(p, table[b, s], m3, mf, work, basis, strategy, _simplex_here(p, role, s),
                    hint)
     store_solution(table, b, s, c, value, strategy)
 
@@ -356,8 +357,8 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
     # the records unpacked once: in the loop, settings are numbers and arrays are locals
     q1, (t1, st1, ga1, ro1, po1, ma1, pr1, ob1, cs1, ns1) = p1.settings, p1.arrays
     q2, (t2, st2, ga2, ro2, po2, ma2, pr2, ob2, cs2, ns2) = p2.settings, p2.arrays
-    work1, basis1, m31, strat1 = w1
-    work2, basis2, m32, strat2 = w2
+    work1, basis1, m31, strat1, mf1 = w1
+    work2, basis2, m32, strat2, mf2 = w2
     d1, d2 = draws[0], draws[1]  # each act's uniforms per step (PlayerKernel.draws)
     learns1, learns2 = q1.kind == LEARNER, q2.kind == LEARNER
     # the learners' step counts, kept here (no writes to memory shared with other sessions)
@@ -383,24 +384,24 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
             a = uniform_action(x0, q1.n_actions)
         else:
             a = _act(q1, t1, ro1, po1, ma1, pr1, b, _seen(ob1, s), c1, g1, x0, x1, m31,
-                     work1, basis1, strat1)
+                     mf1, work1, basis1, strat1)
         if q2.kind == UNIFORM:
             o = uniform_action(y0, q2.n_actions)
         else:
             o = _act(q2, t2, ro2, po2, ma2, pr2, b, _seen(ob2, s), c2, g2, y0, y1, m32,
-                     work2, basis2, strat2)
+                     mf2, work2, basis2, strat2)
         s2, r, term = step_one(next_state, prob, reward, terminal, s, a, o, u_step)
         t_game += 1
         truncated = (not term) and horizon > 0 and t_game >= horizon
         if learns1:
             _observe(q1, t1, ro1, c1, b, _seen(ob1, s), a, o, r, _seen(ob1, s2), term, m31,
-                     work1, basis1, strat1)
+                     mf1, work1, basis1, strat1)
             c1 += 1
             if cs1.shape[0] > 0:  # after the update, as lock-step's observe
                 count_successor_one(cs1, ns1, b, _seen(ob1, s), a, o, _seen(ob1, s2))
         if learns2:
             _observe(q2, t2, ro2, c2, b, _seen(ob2, s), o, a, -r, _seen(ob2, s2), term, m32,
-                     work2, basis2, strat2)
+                     mf2, work2, basis2, strat2)
             c2 += 1
             if cs2.shape[0] > 0:
                 count_successor_one(cs2, ns2, b, _seen(ob2, s), o, a, _seen(ob2, s2))

@@ -37,9 +37,10 @@ def store_solution(t, b, s, c, value, strategy):
 
 
 @numba.njit(cache=True, inline="always")
-def solve_one(row, m3, simplex, tol, max_pivots, work, basis, strategy, hint):
+def solve_one(row, m3, mf, simplex, tol, max_pivots, work, basis, strategy, hint):
     """Eq. 3 (``simplex`` False) or eq. 2 on the flat scores ``row[:A*O]`` of one state,
-    ``A, O`` from the work matrix ``m3 (1, A, O)``: ``(ok, value)``, the strategy in
+    ``A, O`` from the work matrix ``m3 (1, A, O)`` (``mf`` its flat view, made once by the
+    caller: a reshape per solve cost 4 % of the loop): ``(ok, value)``, the strategy in
     ``strategy (A,)`` (eq. 3's one-hot on the argmax). ``hint`` is eq. 2's warm start,
     the state's last strategy (``(A,)``, before the update that changed its Q), or empty
     (:func:`haml.kernels.simplex.simplex_one`). When ``ok`` is False, ``m3[0]`` holds the
@@ -54,7 +55,6 @@ def solve_one(row, m3, simplex, tol, max_pivots, work, basis, strategy, hint):
         strategy[arg] = 1.0
         if ok:
             return True, value
-    mf = m3.reshape(c)
     for i in range(c):
         mf[i] = row[i]
     if not simplex:
@@ -411,10 +411,11 @@ def solve_batch(m, solver, tol, max_pivots, kinds, hints):
     n_failed = 0
     work, basis = simplex_work(A, O)
     m3 = np.empty((1, A, O))
+    m3f = m3.reshape(A * O)
     mf = m.reshape(n, A * O)
     for i in range(n):
         simplex = solver == SIMPLEX or (solver == BY_MOVER and kinds[i] != 0)
-        ok, value[i] = solve_one(mf[i], m3, simplex, tol, max_pivots, work, basis,
+        ok, value[i] = solve_one(mf[i], m3, m3f, simplex, tol, max_pivots, work, basis,
                                  strategy[i], hints[i] if warm else strategy[i, :0])
         if not ok:
             failed[i] = True
@@ -517,12 +518,14 @@ def refresh_table(t, A, O, solver, tol, max_pivots, role):
     B, S = t.shape[0], t.shape[1]
     c = A * O
     m3 = np.empty((1, A, O))
+    m3f = m3.reshape(c)
     work, basis = simplex_work(A, O)
     strategy = np.empty(A)
     failed = np.zeros((B, S), np.bool_)
     for b in range(B):
         for s in range(S):
-            ok, value = solve_one(t[b, s], m3, solver == 1 or (solver == 2 and role[s] == 2),
+            ok, value = solve_one(t[b, s], m3, m3f,
+                                  solver == 1 or (solver == 2 and role[s] == 2),
                                   tol, max_pivots, work, basis, strategy, strategy[:0])
             if not ok:
                 failed[b, s] = True

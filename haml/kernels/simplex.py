@@ -160,6 +160,16 @@ def _certify(m, i, basis, y_basic, x, pi, q):
             sy += q[basis[k]]
     if not (sx > 0.0 and sy > 0.0):
         return -np.inf, np.inf
+    return _normalised_gap(m, i, pi, sx, q, sy)
+
+
+@numba.njit(cache=True, _nrt=False)
+def _normalised_gap(m, i, pi, sx, q, sy):
+    """``pi /= sx`` and ``q /= sy`` (in place), then ``(g_row, g_col - g_row)`` on game
+    ``i``: what ``pi`` guarantees, and the duality gap of the pair (the certificate of
+    both the simplex's answers and the warm start's)."""
+    A = pi.shape[0]
+    O = q.shape[0]
     for a in range(A):
         pi[a] /= sx
     for o in range(O):
@@ -317,23 +327,8 @@ def _from_support(m, i, hint, lo, scale, work, idx, strategy):
         sy += u[r]
     if not (sx > 0.0 and sy > 0.0):
         return False, 0.0
-    for a in range(A):
-        strategy[a] /= sx
-    for o in range(O):
-        y[o] /= sy
-    g_row = np.inf
-    for o in range(O):
-        v = 0.0
-        for r in range(k):
-            v += strategy[rows[r]] * m[i, rows[r], o]
-        g_row = min(g_row, v)
-    g_col = -np.inf
-    for a in range(A):
-        v = 0.0
-        for j in range(k):
-            v += m[i, a, cols[j]] * y[cols[j]]
-        g_col = max(g_col, v)
-    if not g_col - g_row <= _REFINE_GAP * scale:
+    g_row, gap = _normalised_gap(m, i, strategy, sx, y, sy)
+    if not gap <= _REFINE_GAP * scale:
         return False, 0.0
     return True, g_row
 

@@ -550,7 +550,7 @@ def _play_sessions(game, kernels, n_games, streams, states, out_ret, out_len, ou
             n_steps[b], positions[b] = loop.run_session(
                 b, int(states[b]), streams.generators[b], buffers[b], position, draws,
                 arrays, horizon, n_games, out_ret, out_len, out_term, *mine,
-                kernels[0].scratch(), kernels[1].scratch())
+                kernels[0].scratch(), kernels[1].scratch(), kernels[0].warm, kernels[1].warm)
 
         if threads == 1 or B == 1:
             for b in range(B):

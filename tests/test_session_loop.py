@@ -140,7 +140,7 @@ def test_failed_compiled_solves_go_to_the_solver_object(threads):
 
     game = _failing_solves_game()
     q = np.random.default_rng(0).random((50, 4, 4))
-    assert simplex_batch(q, 1e-9, 1, np.empty((0, 4)))[3] > 25  # most fail at one pivot
+    assert simplex_batch(q, 1e-9, 1, None)[3] > 25  # most of these solves fail at one pivot
     heuristic = PolicyHeuristic.for_game(game, np.zeros(game.n_states, np.int64))
     runs, used = _both_paths(game, lambda: (
         MinimaxLearner(game, heuristic=heuristic, solvers=Simplex(max_pivots=1)),
@@ -426,3 +426,23 @@ def test_the_warm_start_runs_compiled_with_the_bits_of_lock_step():
         _assert_same(runs)
         tables[warm] = runs[1][3]
     assert not np.array_equal(tables[True], tables[False])
+
+
+@pytest.mark.parametrize("make", [
+    lambda g, s: hammq(g, _heuristic(g), solvers=s, trace_decay=0.7),  # step by step
+    lambda g, s: minimax_q(g, solvers=s),  # compiled
+])
+def test_warm_started_solves_keep_every_v_the_value_of_its_q(make):
+    """Every path that re-solves updated states from their last strategies (the compiled
+    loop; the step-by-step refresh of visited and traced states) leaves V equal to the LP
+    value of Q in every state, as a cold solve of the final table gives it."""
+    game = soccer(moves="simultaneous")
+    learner = make(game, Simplex(warm_start=True))
+    play(game, learner, UniformRandom.for_game(game, 1), 20, SessionStreams.from_seed(0, 3),
+         progress=False)
+    A, O = learner._shape
+    q = learner.table[:, :, :A * O].reshape(-1, A, O)
+    v, pi = Simplex().solve(q)
+    np.testing.assert_allclose(learner.table[:, :, A * O].reshape(-1), v, rtol=0, atol=1e-9)
+    got = learner.table[:, :, A * O + 1:A * O + 1 + A].reshape(-1, A)
+    assert np.all(np.einsum("na,nao->no", got, q).min(axis=1) >= v - 1e-9)

@@ -62,6 +62,7 @@ _EMPTY_I1 = np.zeros(0, np.int64)
 _EMPTY_F3 = np.zeros((0, 0, 0))
 _EMPTY_I4 = np.zeros((0, 0, 0, 0), np.int64)
 _EMPTY_I5 = np.zeros((0, 0, 0, 0, 0), np.int64)
+_WARM = np.zeros(0)  # PlayerKernel.warm
 
 
 class PlayerSettings(NamedTuple):
@@ -74,7 +75,6 @@ class PlayerSettings(NamedTuple):
     per_session: bool
     solver_code: int  # 0 MaxMin, 1 Simplex, 2 by mover
     max_pivots: int
-    warm_start: bool  # eq. 2 after an update from the state's last strategy (Simplex's)
     handle: int  # the solver object of a failed compiled solve (register_solver)
     heuristic: bool
     rate_code: int  # 0 constant, 1 exponential decay on the steps
@@ -177,6 +177,14 @@ class PlayerKernel:
         return work, basis, scores, np.empty(A), scores.reshape(A * O)
 
     @property
+    def warm(self):
+        """:func:`run_session`'s warm-start argument for this player: None (each eq. 2
+        solve from scratch) or an empty array (each update's solve from the state's last
+        strategy, ``Simplex(warm_start=True)``). It is an argument of its own, not a
+        setting, so that numba compiles the warm start only into the loops that use it."""
+        return _WARM if self.warm_start else None
+
+    @property
     def draws(self) -> int:
         """Uniforms drawn per session per step by the player's act (the one place a
         player's draws are declared: lock-step draws the same, haml.playing)."""
@@ -187,8 +195,7 @@ class PlayerKernel:
         f = self.xi, self.epsilon
         settings = PlayerSettings(
             int(self.kind), int(self.n_actions), int(self.other_actions),
-            bool(self.per_session), int(self.solver_code), int(self.max_pivots),
-            bool(self.warm_start), int(handle),
+            bool(self.per_session), int(self.solver_code), int(self.max_pivots), int(handle),
             bool(self.heuristic), int(self.rate[0]), float(self.tol), float(self.discount),
             float(self.rate[1]), float(compiled_log(float(self.rate[2]))),
             *(tuple(float(x) for x in form) for form in f))
@@ -310,8 +317,7 @@ def _act(p, table, role, policy, margins, probs, b, s, n_steps, n_games, u0, u1,
             for i in range(c):
                 mf[i] = table[b, s, i]
             add_margins_one(mf, policy[s], A, O, xi, margins[b, s])
-            _solve(p, mf, m3, mf, work, basis, strategy, _simplex_here(p, role, s),
-                   strategy[:0])
+            _solve(p, mf, m3, mf, work, basis, strategy, _simplex_here(p, role, s), None)
             return epsilon_greedy_one(strategy, epsilon, u0, u1)
     # no suggestion (or xi = 0): the scores are Q, whose maximin strategy every update keeps
     return epsilon_greedy_one(table[b, s, c + 1:c + 1 + A], epsilon, u0, u1)
@@ -319,24 +325,27 @@ def _act(p, table, role, policy, margins, probs, b, s, n_steps, n_games, u0, u1,
 
 @numba.njit(cache=True, inline="always")
 def _observe(p, table, role, n_steps, b, s, a, o, r, s2, terminal, m3, mf, work, basis,
-             strategy):
+             strategy, warm):
     """Table 1 for session ``b``, whose learner has taken ``n_steps`` steps, in its own
-    states ``s`` and ``s2``: update Q, re-solve the state, store V and pi."""
+    states ``s`` and ``s2``: update Q, re-solve the state (eq. 2 warm-started from its
+    strategy before this update unless ``warm`` is None), store V and pi."""
     A, O = p.n_actions, p.other_actions
     c = A * O
     alpha = learning_rate_one(p.rate_code, p.r0, p.log_r1, n_steps)
     target = minimax_target_one(table, c, b, r, s2, terminal, p.discount)
     slice_update(table, A, O, role, b, s, a, o, target, alpha)
-    # eq. 2 warm-started from the state's strategy before this update (still stored)
-    hint = table[b, s, c + 1:c + 1 + A] if p.warm_start else strategy[:0]
-    value = _solve(p, table[b, s], m3, mf, work, basis, strategy, _simplex_here(p, role, s),
-                   hint)
+    if warm is None:  # (numba prunes the branch the argument's type rules out)
+        value = _solve(p, table[b, s], m3, mf, work, basis, strategy,
+                       _simplex_here(p, role, s), None)
+    else:  # from the state's strategy before this update (still stored)
+        value = _solve(p, table[b, s], m3, mf, work, basis, strategy,
+                       _simplex_here(p, role, s), table[b, s, c + 1:c + 1 + A])
     store_solution(table, b, s, c, value, strategy)
 
 
 @numba.njit(cache=True, nogil=True, _nrt=False)
 def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_len,
-                out_term, p1, p2, w1, w2):
+                out_term, p1, p2, w1, w2, h1, h2):
     """Play session ``b`` from state ``s`` until it has played ``n_games`` games.
 
     The step is ``play``'s: both players act, the game steps, a learner observes (the
@@ -345,7 +354,8 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
     :class:`GameArrays`, ``p1`` and ``p2`` are the players' :class:`PlayerArgs`. ``buf``
     holds the session's buffered uniforms, read from position ``p``; ``draws[:2]`` are
     the uniforms of each player's act (:attr:`PlayerKernel.draws`); ``w1`` and ``w2``
-    each player's work arrays (:meth:`PlayerKernel.scratch`). Returns the steps taken and
+    each player's work arrays (:meth:`PlayerKernel.scratch`), ``h1`` and ``h2`` their
+    warm starts (:attr:`PlayerKernel.warm`). Returns the steps taken and
     the position.
 
     Compiled without numba's reference counting (``_nrt=False``): every array it touches
@@ -395,13 +405,13 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
         truncated = (not term) and horizon > 0 and t_game >= horizon
         if learns1:
             _observe(q1, t1, ro1, c1, b, _seen(ob1, s), a, o, r, _seen(ob1, s2), term, m31,
-                     mf1, work1, basis1, strat1)
+                     mf1, work1, basis1, strat1, h1)
             c1 += 1
             if cs1.shape[0] > 0:  # after the update, as lock-step's observe
                 count_successor_one(cs1, ns1, b, _seen(ob1, s), a, o, _seen(ob1, s2))
         if learns2:
             _observe(q2, t2, ro2, c2, b, _seen(ob2, s), o, a, -r, _seen(ob2, s2), term, m32,
-                     mf2, work2, basis2, strat2)
+                     mf2, work2, basis2, strat2, h2)
             c2 += 1
             if cs2.shape[0] > 0:
                 count_successor_one(cs2, ns2, b, _seen(ob2, s), o, a, _seen(ob2, s2))

@@ -340,9 +340,10 @@ def simplex_one(m, i, tol, max_pivots, work, basis, strategy, hint):
     Returns ``(status, value)``; for a failed game the value holds the duality gap or the
     pivot count instead. ``work`` and ``basis`` come from :func:`simplex_work`. ``hint``
     is the row player's last optimal strategy of a nearby game (``(A,)``: a warm start
-    from its support, :func:`_from_support`) or empty (none: solved from scratch). The
-    one definition every compiled path shares; it allocates nothing (compiled without
-    reference counting: the views of ``work`` cost nothing).
+    from its support, :func:`_from_support`) or None (solved from scratch; numba then
+    prunes the warm start and compiles none of it). The one definition every compiled
+    path shares; it allocates nothing (compiled without reference counting: the views
+    of ``work`` cost nothing).
     """
     A, O = m.shape[1], m.shape[2]
     size = (A + 1) * (O + A + 1)
@@ -386,7 +387,7 @@ def simplex_one(m, i, tol, max_pivots, work, basis, strategy, hint):
 
     width = hi - lo
     scale = max(1.0, hi, -lo)
-    if hint.shape[0] == A:
+    if hint is not None:
         ok, value = _from_support(m, i, hint, lo, scale, work[size + 5 * A + O:], basis,
                                   strategy)
         if ok:
@@ -423,12 +424,10 @@ def simplex_one(m, i, tol, max_pivots, work, basis, strategy, hint):
 def simplex_batch(m, tol, max_pivots, hints):
     """Solve and certify every game of ``m (N, A, O)`` (eq. 2); see :class:`Simplex`.
 
-    ``hints`` is ``(N, A)``, each game's warm start (see :func:`simplex_one`), or
-    ``(0, A)`` for none. Returns ``value, strategy, status, n_failed``: ``status[i]`` is a
-    code above; for a failed game ``value[i]`` holds the duality gap or the pivot count
-    instead of a value.
+    ``hints`` is ``(N, A)``, each game's warm start (see :func:`simplex_one`), or None.
+    Returns ``value, strategy, status, n_failed``: ``status[i]`` is a code above; for a
+    failed game ``value[i]`` holds the duality gap or the pivot count instead of a value.
     """
-    warm = hints.shape[0] == m.shape[0]
     n, A, O = m.shape
     value = np.empty(n)
     strategy = np.zeros((n, A))
@@ -437,8 +436,10 @@ def simplex_batch(m, tol, max_pivots, hints):
     # One allocation for all the work space: allocations dominate a call on a few games.
     work, basis = simplex_work(A, O)
     for i in range(n):
-        code, v = simplex_one(m, i, tol, max_pivots, work, basis, strategy[i],
-                              hints[i] if warm else strategy[i, :0])
+        if hints is None:  # (numba prunes the branch the argument's type rules out)
+            code, v = simplex_one(m, i, tol, max_pivots, work, basis, strategy[i], None)
+        else:
+            code, v = simplex_one(m, i, tol, max_pivots, work, basis, strategy[i], hints[i])
         status[i] = code
         value[i] = v
         if code != OK:

@@ -42,7 +42,7 @@ def solve_one(row, m3, mf, simplex, tol, max_pivots, work, basis, strategy, hint
     ``A, O`` from the work matrix ``m3 (1, A, O)`` (``mf`` its flat view, made once by the
     caller: a reshape per solve cost 4 % of the loop): ``(ok, value)``, the strategy in
     ``strategy (A,)`` (eq. 3's one-hot on the argmax). ``hint`` is eq. 2's warm start,
-    the state's last strategy (``(A,)``, before the update that changed its Q), or empty
+    the state's last strategy (``(A,)``, before the update that changed its Q), or None
     (:func:`haml.kernels.simplex.simplex_one`). When ``ok`` is False, ``m3[0]`` holds the
     scores for the solver object, which resolves or raises."""
     A, O = m3.shape[1], m3.shape[2]
@@ -401,10 +401,9 @@ def solve_batch(m, solver, tol, max_pivots, kinds, hints):
     Row ``i`` is solved by :func:`solve_one`: eq. 3 (MaxMin) for ``solver == MAXMIN``,
     eq. 2 (Simplex) for ``solver == SIMPLEX``, and with ``solver == BY_MOVER`` MaxMin
     where ``kinds[i] == 0`` and Simplex where ``kinds[i] == 1``; eq. 2 warm-started from
-    ``hints[i]`` when ``hints`` is ``(N, A)`` (``(0, A)``: none). A failed row is flagged
-    for the solver object, which resolves or raises."""
+    ``hints[i]`` when ``hints`` is ``(N, A)`` (None: none). A failed row is flagged for
+    the solver object, which resolves or raises."""
     n, A, O = m.shape
-    warm = hints.shape[0] == n
     value = np.empty(n)
     strategy = np.zeros((n, A))
     failed = np.zeros(n, np.bool_)
@@ -415,8 +414,12 @@ def solve_batch(m, solver, tol, max_pivots, kinds, hints):
     mf = m.reshape(n, A * O)
     for i in range(n):
         simplex = solver == SIMPLEX or (solver == BY_MOVER and kinds[i] != 0)
-        ok, value[i] = solve_one(mf[i], m3, m3f, simplex, tol, max_pivots, work, basis,
-                                 strategy[i], hints[i] if warm else strategy[i, :0])
+        if hints is None:  # (numba prunes the branch the argument's type rules out)
+            ok, value[i] = solve_one(mf[i], m3, m3f, simplex, tol, max_pivots, work, basis,
+                                     strategy[i], None)
+        else:
+            ok, value[i] = solve_one(mf[i], m3, m3f, simplex, tol, max_pivots, work, basis,
+                                     strategy[i], hints[i])
         if not ok:
             failed[i] = True
             n_failed += 1
@@ -452,7 +455,7 @@ def act_fused(t, A, O, states, use_cached, policy, margins, xi, solver, tol, max
                 sub[j] = m[rows[j]]
                 kinds[j] = 1 if role[states[rows[j]]] == 2 else 0
             _, sub_strategy, _, n_failed = solve_batch(sub, solver, tol, max_pivots, kinds,
-                                                       np.empty((0, A)))  # no warm start
+                                                       None)  # Q + xi H: no warm start
             for j in range(k):
                 strategy[rows[j]] = sub_strategy[j]
     return epsilon_greedy_batch(strategy, epsilon, u), m, n_failed
@@ -460,10 +463,10 @@ def act_fused(t, A, O, states, use_cached, policy, margins, xi, solver, tol, max
 
 @numba.njit(cache=True)
 def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, rate, r0, r1,
-                  alpha, mask, solver, tol, max_pivots, warm, games, truncated):
+                  alpha, mask, solver, tol, max_pivots, hints, games, truncated):
     """Table 1 in one call: update Q, re-solve the updated states (eq. 2 warm-started from
-    each state's last strategy when ``warm``), store V and pi, count the steps and the
-    finished games.
+    ``hints (B, A)``, each state's last strategy, unless None), store V and pi, count the
+    steps and the finished games.
 
     The learning rate is ``r0`` (``rate == 0``, constant), ``r0 * r1**steps`` (``rate ==
     1``, exponential decay on the session's steps) or ``alpha (B,)`` (``rate == 2``).
@@ -482,16 +485,16 @@ def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, rate, r
     rows = np.flatnonzero(mask)
     sub = np.empty((rows.shape[0], A, O))
     kinds = np.empty(rows.shape[0], np.int64)
-    hints = np.empty((rows.shape[0] if warm else 0, A))
     for j in range(rows.shape[0]):
         b = rows[j]
         sub[j] = m[b]
         kinds[j] = 1 if role[s[b]] == 2 else 0
-        if warm:
-            for i in range(A):
-                hints[j, i] = t[b, s[b], c + 1 + i]
-    value, strategy, sub_failed, n_failed = solve_batch(sub, solver, tol, max_pivots, kinds,
-                                                        hints)
+    if hints is None:
+        value, strategy, sub_failed, n_failed = solve_batch(sub, solver, tol, max_pivots,
+                                                            kinds, None)
+    else:
+        value, strategy, sub_failed, n_failed = solve_batch(sub, solver, tol, max_pivots,
+                                                            kinds, hints[rows])
     failed = np.zeros(n, np.bool_)
     for j in range(rows.shape[0]):
         b = rows[j]
@@ -526,7 +529,7 @@ def refresh_table(t, A, O, solver, tol, max_pivots, role):
         for s in range(S):
             ok, value = solve_one(t[b, s], m3, m3f,
                                   solver == 1 or (solver == 2 and role[s] == 2),
-                                  tol, max_pivots, work, basis, strategy, strategy[:0])
+                                  tol, max_pivots, work, basis, strategy, None)
             if not ok:
                 failed[b, s] = True
                 continue

@@ -123,7 +123,7 @@ class Simplex:
         m = as_payoffs(payoffs)
         n, A = m.shape[0], m.shape[1]
         if hints is None or not self.warm_start:
-            h = np.empty((0, A))
+            h = None
         else:
             h = np.ascontiguousarray(hints, dtype=np.float64)
             if h.shape != (n, A):

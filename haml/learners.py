@@ -449,6 +449,29 @@ class MinimaxLearner:
             tol=tol, max_pivots=pivots, discount=float(self.discount), rate=self._rate_code,
             solver=self._fallback_solver(), **self._counted(n_sessions))
 
+    def _refreshed_kernel(self, kernel: PlayerKernel) -> PlayerKernel:
+        """``kernel`` (this learner's :meth:`_session_kernel`) after its heuristic's
+        ``refresh``: the same object while the sparse form is the same arrays (a refresh
+        in place, as the heuristic from exploration's), else with the new ones. Nothing
+        else in a kernel changes with a refresh; the planner is not asked again (the
+        sessions' games clocks differ in the middle of play, haml.playing._play_chunks)."""
+        if kernel.successors.size:
+            counted = self._counted(kernel.table.shape[0])
+            if counted["successors"] is not kernel.successors:
+                kernel = attrs.evolve(kernel, **counted)
+        if not kernel.heuristic:
+            return kernel  # xi = 0 (the planner's decision stands): the loop reads no H
+        sparse = self._sparse_heuristic()
+        if sparse is None:
+            raise RuntimeError(f"heuristic {type(self.heuristic).__name__}.sparse_form() "
+                               f"became None after a refresh, in the middle of play on the "
+                               f"session loop; a refreshed heuristic must keep a sparse form")
+        policy = np.ascontiguousarray(sparse[0], np.int64)
+        margins = np.ascontiguousarray(sparse[1], np.float64)
+        if policy is kernel.policy and margins is kernel.margins:
+            return kernel
+        return attrs.evolve(kernel, policy=policy, margins=margins)
+
     def _counted(self, n_sessions: int) -> dict:
         """The heuristic's ``successor_counts()`` for the loop to count into, checked (the
         loop writes to it), with this learner's view of the game; ``{}`` when none."""

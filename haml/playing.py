@@ -9,6 +9,7 @@ own action first and the negated reward.
 from __future__ import annotations
 
 import contextlib
+import threading
 from typing import Protocol, runtime_checkable
 
 import attrs
@@ -497,78 +498,119 @@ def _play_chunks(game, players, kernels, n_games, streams, states, out_ret, out_
     its sparse form (every ``refresh_every`` games; one chunk when none does).
 
     ``play(n)`` then ``play(m, reset_players=False)`` plays exactly the games of
-    ``play(n + m)`` (tests/test_chunks.py), so the chunks play one call's games; between
-    them each such learner refreshes its heuristic as it does in lock-step right after
-    the transition that ends the game (haml/learners.py)."""
-    refreshing = [p for p in players if getattr(p, "_refresh_every", None)]
-    B = len(states)
+    ``play(n + m)`` (tests/test_chunks.py), so the chunks play one call's games; after
+    each one such a learner refreshes its heuristic as it does in lock-step right after
+    the transition that ends the game (haml/learners.py).
+
+    Each session plays all of its chunks before the next session starts, and its own
+    refreshes come between them: sessions are independent, and a session's refresh
+    reads and writes only that session's state (which lock-step, refreshing each session
+    at its own step, already relies on), so the order gives the same bits. It keeps a
+    session's tables in the core's caches from one chunk to the next; chunk by chunk
+    over all sessions, each chunk found them evicted by the other sessions' (about a
+    third of the loop's time at 30 sessions, ``benchmarks/learned_heuristics.py``).
+    """
+    refreshing = [side for side, p in enumerate(players)
+                  if getattr(p, "_refresh_every", None)]
+    sizes = []
     done = 0
     while done < n_games:
         size = n_games - done
-        for p in refreshing:  # the games clocks are equal across sessions (the planner)
-            size = min(size, p._refresh_every - int(p.games[0]) % p._refresh_every)
-        if done:  # a new call of play: each session's next game starts here
-            states = game.reset(B, streams)
-            kernels = [p._session_kernel(game, side, B) for side, p in enumerate(players)]
-        if size == n_games:
-            _play_sessions(game, kernels, n_games, streams, states, out_ret, out_len,
-                           out_term, bar, threads)
-        else:
-            ret, length, term = (np.zeros((B, size)), np.zeros((B, size), np.int64),
-                                 np.zeros((B, size), np.bool_))
-            _play_sessions(game, kernels, size, streams, states, ret, length, term, bar,
-                           threads)
-            out_ret[:, done:done + size], out_len[:, done:done + size] = ret, length
-            out_term[:, done:done + size] = term
+        for side in refreshing:  # the games clocks are equal across sessions (the planner)
+            every = players[side]._refresh_every
+            size = min(size, every - (int(players[side].games[0]) + done) % every)
+        sizes.append(size)
         done += size
-        for p in refreshing:  # those whose games clock is now a multiple of refresh_every
-            p._refresh_heuristic(np.ones(B, np.bool_))
+    _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_len,
+                   out_term, bar, threads, refreshing)
 
 
-def _play_sessions(game, kernels, n_games, streams, states, out_ret, out_len, out_term,
-                   bar, threads):
-    """``play``'s loop, one session at a time (``haml/kernels/session.py``)."""
+def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_len,
+                   out_term, bar, threads, refreshing):
+    """``play``'s loop, one session at a time (``haml/kernels/session.py``): each session
+    plays its chunks of ``sizes`` games, and the players of ``refreshing`` (their sides)
+    refresh its heuristic after each one."""
     B = len(states)
     handles = [loop.register_solver(k.solver) for k in kernels]
+    lock = threading.Lock()  # a heuristic's refresh is called by one thread at a time
     try:
-        p1, p2 = (k.packed(h) for k, h in zip(kernels, handles, strict=True))
+        packed = [k.packed(h) for k, h in zip(kernels, handles, strict=True)]
         arrays = loop.GameArrays.of(game)
-        per_session = p1.arrays.policy.ndim == 2 or p2.arrays.policy.ndim == 2
         # the uniforms of each player's act per step
         draws = np.array([kernels[0].draws, kernels[1].draws], np.int64)
         horizon = game.horizon or 0
         n_steps = np.zeros(B, np.int64)
         positions = np.zeros(B, np.int64)
         buffers = [None] * B
+        initial_state, initial_cdf = arrays.initial_state, arrays.initial_cdf
+        # one chunk's outcomes, each session's row copied out after its chunk
+        scratch = {size: (np.zeros((B, size)), np.zeros((B, size), np.int64),
+                          np.zeros((B, size), np.bool_))
+                   for size in set(sizes)} if len(sizes) > 1 else {}
 
         def session(b):
             buffers[b], position = streams._session_state(b)
-            mine = (p1, p2)
-            if per_session:  # a heuristic's policy per session (B, S): session b's row
-                mine = tuple(p._replace(arrays=p.arrays._replace(policy=p.arrays.policy[b]))
-                             if p.arrays.policy.ndim == 2 else p for p in mine)
-            n_steps[b], positions[b] = loop.run_session(
-                b, int(states[b]), streams.generators[b], buffers[b], position, draws,
-                arrays, horizon, n_games, out_ret, out_len, out_term, *mine,
-                kernels[0].scratch(), kernels[1].scratch())
+            buf = buffers[b]
+            mine, records = list(kernels), list(packed)
+            s = int(states[b])
+            done = 0
+            for c, size in enumerate(sizes):
+                if c:  # a new call of play: the session's next game starts here, drawn
+                    # as game.reset draws it from SessionStreams (a fresh buffer when none
+                    # is left; one compiled call with the Generator cost 8 to 30 us)
+                    if position + 1 > buf.shape[0]:
+                        streams.generators[b].random(out=buf)
+                        position = 0
+                    s = initial_state[inverse_cdf(initial_cdf, buf[position])]
+                    position += 1
+                args = tuple(_session_row(r, b) for r in records)
+                ret, length, term = scratch.get(size, (out_ret, out_len, out_term))
+                n, position = loop.run_session(
+                    b, int(s), streams.generators[b], buf, position, draws, arrays,
+                    horizon, size, ret, length, term, *args, mine[0].scratch(),
+                    mine[1].scratch())
+                n_steps[b] += n
+                if scratch:
+                    out_ret[b, done:done + size] = ret[b]
+                    out_len[b, done:done + size] = length[b]
+                    out_term[b, done:done + size] = term[b]
+                done += size
+                if refreshing:
+                    with lock:  # those whose games clock is now a multiple of refresh_every
+                        mask = np.zeros(B, np.bool_)
+                        mask[b] = True
+                        for side in refreshing:
+                            players[side]._refresh_heuristic(mask)
+                            kernel = players[side]._refreshed_kernel(mine[side])
+                            if kernel is not mine[side]:
+                                mine[side] = kernel
+                                records[side] = kernel.packed(handles[side])
+                if bar is not None:
+                    with lock:
+                        bar.update(size)
+            positions[b] = position
 
         if threads == 1 or B == 1:
             for b in range(B):
                 session(b)
-                if bar is not None:
-                    bar.update(n_games)
         else:
-            from concurrent.futures import ThreadPoolExecutor, as_completed
+            from concurrent.futures import ThreadPoolExecutor
 
             with ThreadPoolExecutor(max_workers=min(threads, B)) as pool:
-                for future in as_completed([pool.submit(session, b) for b in range(B)]):
+                for future in [pool.submit(session, b) for b in range(B)]:
                     future.result()
-                    if bar is not None:
-                        bar.update(n_games)
         # a session that is done draws nothing more, as in lock-step
         streams._set_session_states(buffers, positions)
     finally:
         loop.release(handles)
+
+
+def _session_row(record, b):
+    """A player's record for session ``b``: a heuristic's policy per session ``(B, S)``
+    becomes session ``b``'s row."""
+    if record.arrays.policy.ndim != 2:
+        return record
+    return record._replace(arrays=record.arrays._replace(policy=record.arrays.policy[b]))
 
 
 def _name(player) -> str:

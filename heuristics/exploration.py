@@ -152,21 +152,141 @@ def _session_policy(counts, codes, role, policy, distance, src, act, dst):
             policy[s] = act[e]
 
 
+@numba.njit(cache=True, inline="always")
+def _step_distance(codes, distance, i):
+    """The length of the path that starts with observed step ``i`` (flat ``(s, a, o, k)``)
+    toward a rewarding outcome: 1 if the step rewards, ``1 + d(s')`` if it leads on to a
+    state with a path, else ``_NO_PATH``."""
+    t = codes[i]
+    if t == -1:
+        return 1
+    if t >= 0 and distance[t] < _NO_PATH:
+        return distance[t] + 1
+    return _NO_PATH
+
+
 @numba.njit(cache=True)
-def _refresh(sessions, counts, codes, role, m0, policy, margins):
-    S = counts.shape[1]
-    O = counts.shape[3]
-    n_max = counts[0].size
-    distance = np.empty(S, np.int64)
-    src, act, dst = (np.empty(n_max, np.int64), np.empty(n_max, np.int64),
-                     np.empty(n_max, np.int64))
-    for i in range(sessions.shape[0]):
-        b = sessions[i]
-        _session_policy(counts[b], codes, role, policy[b], distance, src, act, dst)
+def _update_session(counts, codes, role, A, known, distance, head, link, policy, margins,
+                    m0, stale, new, queue, queued, dirty, marked):
+    """One session's refresh, incremental: the same ``policy (S,)`` (and its eq. 6
+    ``margins (S, O)`` from ``m0 (S, A, O)``) as :func:`_session_policy` on ``counts``
+    (flat ``(n,)``), from what the previous refresh left.
+
+    Edges are only ever added to the model (counts grow), so distances only shrink: the
+    steps observed since the last refresh (``known (n,)`` says which ones it had) lower
+    the distances of their states, and the decrease spreads backwards through each
+    state's list of observed predecessor steps (``head (S,)``, ``link (n,)``: a linked
+    list of flat step ids per next state) until nothing improves. Only the states whose
+    steps or successors' distances changed get their action recomputed, by the same rule
+    (the first shortest observed step, ties: the lowest ``a``, then ``o``, then ``k``).
+    ``stale`` (or an edge that disappeared: counts set by hand) rebuilds everything from
+    ``counts``. Work arrays: ``new (n,)``, ``queue``, ``queued``, ``dirty``, ``marked``
+    ``(S,)``. Returns False (the caller clears the session's stale flag)."""
+    S = distance.shape[0]
+    n = counts.shape[0]
+    per_state = n // S
+    per_action = per_state // A
+    O = margins.shape[1]
+    full = stale
+    n_new = 0
+    if not full:
+        for i in range(n):
+            seen = counts[i] > 0
+            if seen != known[i]:
+                if not seen:  # an edge removed (counts set by hand): rebuild the model
+                    full = True
+                    break
+                new[n_new] = i
+                n_new += 1
+    if full:
+        n_new = 0
+        for i in range(n):
+            known[i] = False
+            if counts[i] > 0:
+                new[n_new] = i
+                n_new += 1
         for s in range(S):
-            a = policy[b, s]
-            for o in range(O):
-                margins[b, s, o] = m0[b, s, a, o] if a >= 0 else 0.0
+            distance[s] = _NO_PATH
+            head[s] = -1
+    # the new steps: into the model and the predecessor lists, their states lowered
+    n_dirty = 0
+    tail = 0
+    for j in range(n_new):
+        i = new[j]
+        known[i] = True
+        t = codes[i]
+        if t >= 0:
+            link[i] = head[t]
+            head[t] = i
+        s = i // per_state
+        if not marked[s]:
+            marked[s] = True
+            dirty[n_dirty] = s
+            n_dirty += 1
+        d = _step_distance(codes, distance, i)
+        if d < distance[s]:
+            distance[s] = d
+            if not queued[s]:
+                queued[s] = True
+                queue[tail % S] = s
+                tail += 1
+    # a lower distance spreads to the predecessors (label correcting: a state may be
+    # lowered more than once, each time it is queued again; it ends at the shortest)
+    head_ = 0
+    while head_ < tail:
+        t = queue[head_ % S]
+        head_ += 1
+        queued[t] = False
+        e = head[t]
+        while e >= 0:
+            s = e // per_state
+            if not marked[s]:
+                marked[s] = True
+                dirty[n_dirty] = s
+                n_dirty += 1
+            if distance[t] + 1 < distance[s]:
+                distance[s] = distance[t] + 1
+                if not queued[s]:
+                    queued[s] = True
+                    queue[tail % S] = s
+                    tail += 1
+            e = link[e]
+    if full:  # every state's action anew
+        for s in range(S):
+            if not marked[s]:
+                marked[s] = True
+                dirty[n_dirty] = s
+                n_dirty += 1
+    for j in range(n_dirty):
+        s = dirty[j]
+        marked[s] = False
+        a_best = -1
+        if role[s] != SECOND and distance[s] < _NO_PATH:
+            best = _NO_PATH
+            for i in range(s * per_state, (s + 1) * per_state):
+                if known[i]:
+                    d = _step_distance(codes, distance, i)
+                    if d < best:
+                        best = d
+                        a_best = (i - s * per_state) // per_action
+        policy[s] = a_best
+        for o in range(O):
+            margins[s, o] = m0[s, a_best, o] if a_best >= 0 else 0.0
+    return False
+
+
+@numba.njit(cache=True)
+def _refresh(sessions, counts, codes, role, m0, policy, margins, known, distance, head,
+             link, stale, work):
+    """:func:`_update_session` for each of ``sessions``."""
+    A = counts.shape[2]
+    new, queue, queued, dirty, marked = work
+    for j in range(sessions.shape[0]):
+        b = sessions[j]
+        stale[b] = _update_session(counts[b].reshape(-1), codes.reshape(-1), role, A,
+                                   known[b], distance[b], head[b], link[b], policy[b],
+                                   margins[b], m0[b], stale[b], new, queue, queued, dirty,
+                                   marked)
 
 
 def shortest_path_policy(counts, game: TabularGame, player: int = 0) -> np.ndarray:
@@ -224,6 +344,10 @@ class ExplorationHeuristic:
     _policy: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     _margins: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     _m0: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
+    # the incremental refresh's model of each session (_update_session): derived from the
+    # counts, never saved (``_stale`` rebuilds it from them)
+    _model: tuple | None = attrs.field(init=False, default=None, repr=False)
+    _work: tuple | None = attrs.field(init=False, default=None, repr=False)
 
     def __attrs_post_init__(self):
         self.player = check_int(self.player, "player", minimum=0, maximum=1)
@@ -253,6 +377,19 @@ class ExplorationHeuristic:
         self._policy = np.full((B, shape[0]), -1, np.int64)
         self._margins = np.zeros((B, shape[0], shape[2]))
         self._m0 = _eq6_all_actions(q, float(self.eta))
+        self._new_model(B)
+
+    def _new_model(self, B: int) -> None:
+        """The incremental refresh's arrays for ``B`` sessions, stale: the first refresh
+        of each session builds them from its counts."""
+        S = self._view.n_states
+        n = self._view.next_state.size
+        ids = np.int32 if n < 2 ** 31 else np.int64
+        self._model = (np.zeros((B, n), np.bool_), np.full((B, S), _NO_PATH, np.int64),
+                       np.full((B, S), -1, ids), np.full((B, n), -1, ids),
+                       np.ones(B, np.bool_))
+        self._work = (np.empty(n, ids), np.empty(S, np.int64), np.zeros(S, np.bool_),
+                      np.empty(S, np.int64), np.zeros(S, np.bool_))
 
     def observe(self, transition) -> None:
         """Count the successor of each active session's transition (nothing else)."""
@@ -278,7 +415,7 @@ class ExplorationHeuristic:
                                                      or sessions.max() >= B)):
             raise ValueError(f"sessions must be ids in [0, {B}), got {sessions!r}")
         _refresh(sessions, self._counts, self._codes, self._role, self._m0, self._policy,
-                 self._margins)
+                 self._margins, *self._model, self._work)
 
     def sparse_form(self):
         """``(policy (B, S), margins (B, S, O))``: fixed until the next refresh."""
@@ -325,6 +462,7 @@ class ExplorationHeuristic:
             raise ValueError("heuristic state must be a dict with key 'counts'")
         if state["counts"] is None:
             self._counts = self._policy = self._margins = self._m0 = None
+            self._model = self._work = None
             return
         S, A, O, K = self._view.next_state.shape
         counts = state["counts"]
@@ -348,6 +486,7 @@ class ExplorationHeuristic:
         self._policy = state["policy"].copy()
         self._margins = state["margins"].copy()
         self._m0 = state["initial_margins"].copy()
+        self._new_model(B)
 
     def _check_reset(self):
         if self._counts is None:

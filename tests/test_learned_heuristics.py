@@ -120,6 +120,55 @@ def test_counting_takes_the_first_matching_slot_of_active_sessions():
     assert counts[1].sum() == 0  # an idle session learns nothing
 
 
+@settings(max_examples=40, deadline=None)
+@given(spec=game_specs(n_states=(2, 12), n_outcomes=(1, 3), terminal_probability=(0.2, 0.5)),
+       seed=st.integers(0, 2**32 - 1), player=st.integers(0, 1), rounds=st.integers(1, 8))
+def test_the_incremental_refresh_is_the_shortest_path_policy_of_the_counts(spec, seed,
+                                                                         player, rounds):
+    """Each refresh of a session, which updates its model only by the steps observed
+    since the last one, gives what shortest paths on all its counts give (the policy
+    and eq. 6's margins on the initial Q), also after counts were removed by hand and
+    after a set_state."""
+    game = spec.game()
+    rng = np.random.default_rng(seed)
+    B = 2
+    S, A, O, K = game.as_seen_by(player).next_state.shape
+    q = rng.normal(size=(B, S, A, O))
+    h = ExplorationHeuristic.for_game(game, player, refresh_every=1, eta=0.5)
+    h.reset(q)
+    m0 = q.max(axis=2, keepdims=True) - q + 0.5  # eq. 6 for every action
+
+    def check():
+        policy, margins = h.sparse_form()
+        for b in range(B):
+            expected = shortest_path_policy(h.successor_counts()[b], game, player)
+            np.testing.assert_array_equal(policy[b], expected)
+            gathered = np.where((expected >= 0)[:, None],
+                                m0[b, np.arange(S), np.maximum(expected, 0)], 0.0)
+            np.testing.assert_array_equal(margins[b], gathered)
+
+    for r in range(rounds):
+        counts = h.successor_counts()
+        flat = counts.reshape(B, -1)
+        for b in range(B):
+            steps = rng.integers(0, flat.shape[1], rng.integers(0, 3 * S))
+            np.add.at(flat[b], steps, 1)
+        if r == rounds // 2 and r:  # observed steps removed by hand: a rebuild
+            seen = np.flatnonzero(flat[0])
+            flat[0, seen[rng.random(seen.size) < 0.5]] = 0
+        sessions = rng.permutation(B)[:rng.integers(1, B + 1)]
+        before = h.policy()
+        h.refresh(sessions)
+        untouched = np.setdiff1d(np.arange(B), sessions)
+        np.testing.assert_array_equal(h.policy()[untouched], before[untouched])
+        h.refresh(np.arange(B))
+        check()
+        if r == 0:  # a saved state continues to the same refreshes
+            again = ExplorationHeuristic.for_game(game, player, refresh_every=1, eta=0.5)
+            again.set_state(h.get_state())
+            h = again
+
+
 def _exploration_run(game, compiled_learner, sizes, *, every=3, compiled=False, seed=4,
                      B=3):
     h = ExplorationHeuristic.for_game(game, 0, refresh_every=every)

@@ -141,8 +141,9 @@ class LearningHeuristic(Heuristic, Protocol):
 #   ``refresh(sessions (n,) int64, q (B, S, A, O))`` with those sessions and its current
 #   Q: in lock-step right after the transition that ends the game, on the session loop
 #   between chunks of ``refresh_every`` games (which play exactly as one call).
-# - ``successor_counts() -> counts (B, S, A, O, K) int64``: everything its ``observe``
-#   learns is ``counts[b, s, a, o, k] += 1`` for each active transition, ``k`` the first
+# - ``successor_counts() -> counts (B, S, A, O, K) int32``: everything its ``observe``
+#   learns is ``counts[b, s, a, o, k] += 1`` for each active transition (a count stops at
+#   ``2**31 - 1``, haml.kernels.tables.COUNT_MAX), ``k`` the first
 #   slot of the learner's view of the game with ``next_state[s, a, o, k] == s2``
 #   (:func:`count_successors`). The session loop then counts in place instead of calling
 #   ``observe``; a heuristic that observes without it runs in lock-step.

@@ -480,11 +480,11 @@ class MinimaxLearner:
             return {}
         counts = get()
         shape = (n_sessions, *self._view.next_state.shape)
-        if not (type(counts) is np.ndarray and counts.dtype == np.int64
+        if not (type(counts) is np.ndarray and counts.dtype == np.int32
                 and counts.shape == shape and counts.flags.c_contiguous
                 and counts.flags.writeable):
             raise ValueError(f"heuristic {type(self.heuristic).__name__}.successor_counts() "
-                             f"must return a writeable C-contiguous int64 array of shape "
+                             f"must return a writeable C-contiguous int32 array of shape "
                              f"{shape} (B, S, A, O, K), got "
                              f"{getattr(counts, 'dtype', type(counts))} {np.shape(counts)}")
         return {"successors": counts,

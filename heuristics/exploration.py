@@ -42,11 +42,13 @@ import numpy as np
 from haml.game import SECOND, TabularGame
 from haml.heuristic import count_successors
 from haml.heuristics.policy import check_eta, eq6_margin, values_from_margins
+from haml.kernels.tables import COUNT_MAX
 from haml.validation import check_int
 
 __all__ = ["ExplorationHeuristic", "shortest_path_policy"]
 
 _NO_PATH = np.iinfo(np.int64).max // 4
+_BLOCK = 64
 
 
 @numba.njit(cache=True)
@@ -166,6 +168,21 @@ def _step_distance(codes, distance, i):
 
 
 @numba.njit(cache=True)
+def _new_steps(counts, known, new, start, end, n_new):
+    """Append to ``new[:n_new]`` the steps of ``start:end`` observed (``counts > 0``) but
+    not yet ``known``; returns the new length, or -1 if a known step's count is 0 (set by
+    hand: only a rebuild knows the model then)."""
+    for i in range(start, end):
+        seen = counts[i] > 0
+        if seen != known[i]:
+            if not seen:
+                return -1
+            new[n_new] = i
+            n_new += 1
+    return n_new
+
+
+@numba.njit(cache=True)
 def _update_session(counts, codes, role, A, known, distance, head, link, policy, margins,
                     m0, stale, new, queue, queued, dirty, marked):
     """One session's refresh, incremental: the same ``policy (S,)`` (and its eq. 6
@@ -190,14 +207,20 @@ def _update_session(counts, codes, role, A, known, distance, head, link, policy,
     full = stale
     n_new = 0
     if not full:
-        for i in range(n):
-            seen = counts[i] > 0
-            if seen != known[i]:
-                if not seen:  # an edge removed (counts set by hand): rebuild the model
-                    full = True
+        # by blocks of a fixed length, first counted without a branch (which the compiler
+        # vectorises: 4 times faster), then read one by one where a step is new
+        top = n - n % _BLOCK
+        for start in range(0, top, _BLOCK):
+            changed = 0
+            for i in range(start, start + _BLOCK):
+                changed += (counts[i] > 0) != known[i]
+            if changed:
+                n_new = _new_steps(counts, known, new, start, start + _BLOCK, n_new)
+                if n_new < 0:
                     break
-                new[n_new] = i
-                n_new += 1
+        if n_new >= 0:
+            n_new = _new_steps(counts, known, new, top, n, n_new)
+        full = n_new < 0
     if full:
         n_new = 0
         for i in range(n):
@@ -219,10 +242,6 @@ def _update_session(counts, codes, role, A, known, distance, head, link, policy,
             link[i] = head[t]
             head[t] = i
         s = i // per_state
-        if not marked[s]:
-            marked[s] = True
-            dirty[n_dirty] = s
-            n_dirty += 1
         d = _step_distance(codes, distance, i)
         if d < distance[s]:
             distance[s] = d
@@ -230,6 +249,11 @@ def _update_session(counts, codes, role, A, known, distance, head, link, policy,
                 queued[s] = True
                 queue[tail % S] = s
                 tail += 1
+        if d == distance[s] and d < _NO_PATH and not marked[s]:
+            # among the shortest steps: the state's action may change (not otherwise)
+            marked[s] = True
+            dirty[n_dirty] = s
+            n_dirty += 1
     # a lower distance spreads to the predecessors (label correcting: a state may be
     # lowered more than once, each time it is queued again; it ends at the shortest)
     head_ = 0
@@ -240,16 +264,17 @@ def _update_session(counts, codes, role, A, known, distance, head, link, policy,
         e = head[t]
         while e >= 0:
             s = e // per_state
-            if not marked[s]:
-                marked[s] = True
-                dirty[n_dirty] = s
-                n_dirty += 1
-            if distance[t] + 1 < distance[s]:
-                distance[s] = distance[t] + 1
+            d = distance[t] + 1
+            if d < distance[s]:
+                distance[s] = d
                 if not queued[s]:
                     queued[s] = True
                     queue[tail % S] = s
                     tail += 1
+            if d == distance[s] and not marked[s]:  # the step through t is among the
+                marked[s] = True                    # shortest now: s's action may change
+                dirty[n_dirty] = s
+                n_dirty += 1
             e = link[e]
     if full:  # every state's action anew
         for s in range(S):
@@ -373,7 +398,7 @@ class ExplorationHeuristic:
             raise ValueError(f"q must be (B, {shape[0]}, {shape[1]}, {shape[2]}), got "
                              f"{q.shape}")
         B = q.shape[0]
-        self._counts = np.zeros((B, *shape), np.int64)
+        self._counts = np.zeros((B, *shape), np.int32)
         self._policy = np.full((B, shape[0]), -1, np.int64)
         self._margins = np.zeros((B, shape[0], shape[2]))
         self._m0 = _eq6_all_actions(q, float(self.eta))
@@ -401,7 +426,7 @@ class ExplorationHeuristic:
                          np.asarray(tr.next_states, np.int64), np.asarray(tr.active, bool))
 
     def successor_counts(self) -> np.ndarray:
-        """The model, ``counts (B, S, A, O, K)`` int64, counted in place (by :meth:`observe`
+        """The model, ``counts (B, S, A, O, K)`` int32, counted in place (by :meth:`observe`
         in lock-step, by the compiled session loop there)."""
         self._check_reset()
         return self._counts
@@ -467,11 +492,15 @@ class ExplorationHeuristic:
         S, A, O, K = self._view.next_state.shape
         counts = state["counts"]
         B = counts.shape[0] if isinstance(counts, np.ndarray) and counts.ndim == 5 else 0
-        expected = {"counts": ((B, S, A, O, K), np.int64), "policy": ((B, S), np.int64),
+        # counts saved as int64 (before they became int32) load when they fit
+        if isinstance(counts, np.ndarray) and counts.dtype == np.int64 and counts.size and (
+                counts.max() <= COUNT_MAX):
+            counts = counts.astype(np.int32)
+        expected = {"counts": ((B, S, A, O, K), np.int32), "policy": ((B, S), np.int64),
                     "margins": ((B, S, O), np.float64),
                     "initial_margins": ((B, S, A, O), np.float64)}
         for key, (shape, dtype) in expected.items():
-            x = state.get(key)
+            x = counts if key == "counts" else state.get(key)
             if not isinstance(x, np.ndarray) or x.dtype != dtype or x.shape != shape or (
                     B == 0):
                 raise ValueError(f"heuristic state[{key!r}] must be a {np.dtype(dtype)} "
@@ -482,7 +511,7 @@ class ExplorationHeuristic:
                                     and np.isfinite(state["initial_margins"]).all()):
             raise ValueError("heuristic state holds out-of-range actions, negative counts or "
                              "non-finite margins")
-        self._counts = counts.copy()
+        self._counts = np.array(counts, np.int32)  # a copy
         self._policy = state["policy"].copy()
         self._margins = state["margins"].copy()
         self._m0 = state["initial_margins"].copy()

@@ -33,6 +33,7 @@ from haml.heuristics import (
 from haml.heuristics.cases import retrieve
 from haml.heuristics.exploration import shortest_path_policy
 from haml.heuristics.transfer import greedy_policy, maxmin_policy, transferred_policy
+from haml.kernels.tables import COUNT_MAX
 from haml.persist import load_player, save_player
 from haml.schedules import Harmonic
 from tests.strategies_games import game_specs
@@ -118,6 +119,31 @@ def test_counting_takes_the_first_matching_slot_of_active_sessions():
                      np.array([0, 0]), np.array([1, 0]), np.array([True, False]))
     assert counts[0, 0, 0, 0].tolist() == [1, 0, 0]  # slot 0, not the equal slot 1
     assert counts[1].sum() == 0  # an idle session learns nothing
+    # int32 counts stop at their largest value instead of wrapping around to negative
+    counts = np.zeros((1, 2, 1, 1, 3), np.int32)
+    counts[0, 0, 0, 0, 0] = COUNT_MAX - 1
+    for _ in range(2):
+        count_successors(counts, next_state, np.array([0]), np.array([0]), np.array([0]),
+                         np.array([1]), np.array([True]))
+    assert counts[0, 0, 0, 0, 0] == COUNT_MAX == 2**31 - 1
+
+
+def test_exploration_loads_counts_saved_as_int64():
+    """States saved when the counts were int64 load (as int32) when they fit."""
+    game = soccer()
+    h = ExplorationHeuristic.for_game(game, 0, refresh_every=2)
+    learner = hammq(game, h)
+    play(game, learner, UniformRandom(5), 4, SessionStreams.from_seed(3, 2), progress=False)
+    state = h.get_state()
+    assert state["counts"].dtype == np.int32
+    old = dict(state, counts=state["counts"].astype(np.int64))
+    again = ExplorationHeuristic.for_game(game, 0, refresh_every=2)
+    again.set_state(old)
+    assert again.successor_counts().dtype == np.int32
+    np.testing.assert_array_equal(again.successor_counts(), state["counts"])
+    old["counts"][0, 0, 0, 0, 0] = 2**31
+    with pytest.raises(ValueError, match="counts"):
+        again.set_state(old)
 
 
 @settings(max_examples=40, deadline=None)
@@ -132,7 +158,7 @@ def test_the_incremental_refresh_is_the_shortest_path_policy_of_the_counts(spec,
     game = spec.game()
     rng = np.random.default_rng(seed)
     B = 2
-    S, A, O, K = game.as_seen_by(player).next_state.shape
+    S, A, O, _ = game.as_seen_by(player).next_state.shape
     q = rng.normal(size=(B, S, A, O))
     h = ExplorationHeuristic.for_game(game, player, refresh_every=1, eta=0.5)
     h.reset(q)
@@ -584,7 +610,7 @@ def test_the_loop_counts_only_for_a_counting_heuristic():
 
     class Wrong(ExplorationHeuristic):
         def successor_counts(self):
-            return super().successor_counts().astype(np.int32)
+            return super().successor_counts().astype(np.int64)
 
     learner = hammq(game, Wrong(game, 0, 3))
     learner.reset(2, SessionStreams.from_seed(0, 2))

@@ -61,7 +61,7 @@ UNIFORM, FIXED, LEARNER = 0, 1, 2
 _EMPTY_I1 = np.zeros(0, np.int64)
 _EMPTY_F3 = np.zeros((0, 0, 0))
 _EMPTY_I4 = np.zeros((0, 0, 0, 0), np.int64)
-_EMPTY_I5 = np.zeros((0, 0, 0, 0, 0), np.int64)
+_EMPTY_I5 = np.zeros((0, 0, 0, 0, 0), np.int32)
 
 
 class PlayerSettings(NamedTuple):
@@ -96,7 +96,7 @@ class PlayerArrays(NamedTuple):
     margins: np.ndarray  # (B, S, O) float64, read-only
     probs: np.ndarray  # (B or 1, S, A) float64, read-only: a fixed policy
     observation: np.ndarray  # (S_game,) int64, read-only: the state the player sees; empty: s
-    successors: np.ndarray  # (B, S, A, O, K) int64: a heuristic's model; empty: not counted
+    successors: np.ndarray  # (B, S, A, O, K) int32: a heuristic's model; empty: not counted
     own_next_state: np.ndarray  # (S, A, O, K) int64, read-only: the player's view's
 
 
@@ -382,20 +382,23 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
             o = _act(q2, t2, ro2, po2, ma2, pr2, b, _seen(ob2, s), c2, g2, y0, y1, m32,
                      work2, basis2, strat2)
         s2, r, term = step_one(next_state, prob, reward, terminal, s, a, o, u_step)
+        # the learners' successor counts first: the count's trip to memory then overlaps
+        # the updates (which neither reads nor writes them; lock-step counts after the
+        # update, to the same arrays)
+        if learns1 and cs1.shape[0] > 0:
+            count_successor_one(cs1, ns1, b, _seen(ob1, s), a, o, _seen(ob1, s2))
+        if learns2 and cs2.shape[0] > 0:
+            count_successor_one(cs2, ns2, b, _seen(ob2, s), o, a, _seen(ob2, s2))
         t_game += 1
         truncated = (not term) and horizon > 0 and t_game >= horizon
         if learns1:
             _observe(q1, t1, ro1, c1, b, _seen(ob1, s), a, o, r, _seen(ob1, s2), term, m31,
                      work1, basis1, strat1)
             c1 += 1
-            if cs1.shape[0] > 0:  # after the update, as lock-step's observe
-                count_successor_one(cs1, ns1, b, _seen(ob1, s), a, o, _seen(ob1, s2))
         if learns2:
             _observe(q2, t2, ro2, c2, b, _seen(ob2, s), o, a, -r, _seen(ob2, s2), term, m32,
                      work2, basis2, strat2)
             c2 += 1
-            if cs2.shape[0] > 0:
-                count_successor_one(cs2, ns2, b, _seen(ob2, s), o, a, _seen(ob2, s2))
         acc += r
         if term or truncated:
             g1 += 1

@@ -109,15 +109,22 @@ def add_session_policy_margins(policy, margins, states, m, xi):
         add_margins_one(mf[b], policy[b, sb], A, O, xi[b], margins[b, sb])
 
 
+#: where a successor count stops (``successor_counts()`` is int32: half the memory of
+#: int64, which the session loop's random writes into it feel as a tenth of its time)
+COUNT_MAX = 2**31 - 1
+
+
 @numba.njit(cache=True, inline="always")
 def count_successor_one(counts, next_state, b, s, a, o, s2):
-    """``counts[b, s, a, o, k] += 1`` for the first successor slot ``k`` with
-    ``next_state[s, a, o, k] == s2``: the one counting rule of a heuristic's
-    ``successor_counts()`` (haml/heuristic.py), in lock-step and in the session loop.
-    ``next_state`` is the learner's own view of the game (own action first)."""
+    """``counts[b, s, a, o, k] += 1`` (int32, stopping at :data:`COUNT_MAX` instead of
+    wrapping around) for the first successor slot ``k`` with ``next_state[s, a, o, k] ==
+    s2``: the one counting rule of a heuristic's ``successor_counts()``
+    (haml/heuristic.py), in lock-step and in the session loop. ``next_state`` is the
+    learner's own view of the game (own action first)."""
     for k in range(next_state.shape[3]):
         if next_state[s, a, o, k] == s2:
-            counts[b, s, a, o, k] += 1
+            if counts[b, s, a, o, k] < COUNT_MAX:
+                counts[b, s, a, o, k] += 1
             return
 
 

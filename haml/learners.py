@@ -449,6 +449,13 @@ class MinimaxLearner:
             tol=tol, max_pivots=pivots, discount=float(self.discount), rate=self._rate_code,
             solver=self._fallback_solver(), **self._counted(n_sessions))
 
+    def _refresh_session(self, b: int) -> None:
+        """:meth:`_refresh_heuristic` for session ``b`` alone, whose game has just ended
+        (the session loop's, after each chunk of a session's games)."""
+        K = self._refresh_every
+        if K is not None and int(self.games[b]) % K == 0:
+            self.heuristic.refresh(np.array([b], np.int64), self.q)
+
     def _refreshed_kernel(self, kernel: PlayerKernel) -> PlayerKernel:
         """``kernel`` (this learner's :meth:`_session_kernel`) after its heuristic's
         ``refresh``: the same object while the sparse form is the same arrays (a refresh

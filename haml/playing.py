@@ -552,6 +552,8 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
             buffers[b], position = streams._session_state(b)
             buf = buffers[b]
             mine, records = list(kernels), list(packed)
+            args = tuple(_session_row(r, b) for r in records)
+            work = mine[0].scratch(), mine[1].scratch()  # reused: the chunks run in turn
             s = int(states[b])
             done = 0
             for c, size in enumerate(sizes):
@@ -563,12 +565,10 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                         position = 0
                     s = initial_state[inverse_cdf(initial_cdf, buf[position])]
                     position += 1
-                args = tuple(_session_row(r, b) for r in records)
                 ret, length, term = scratch.get(size, (out_ret, out_len, out_term))
                 n, position = loop.run_session(
                     b, int(s), streams.generators[b], buf, position, draws, arrays,
-                    horizon, size, ret, length, term, *args, mine[0].scratch(),
-                    mine[1].scratch())
+                    horizon, size, ret, length, term, *args, *work)
                 n_steps[b] += n
                 if scratch:
                     out_ret[b, done:done + size] = ret[b]
@@ -576,15 +576,14 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                     out_term[b, done:done + size] = term[b]
                 done += size
                 if refreshing:
-                    with lock:  # those whose games clock is now a multiple of refresh_every
-                        mask = np.zeros(B, np.bool_)
-                        mask[b] = True
+                    with lock:  # if its games clock is now a multiple of refresh_every
                         for side in refreshing:
-                            players[side]._refresh_heuristic(mask)
+                            players[side]._refresh_session(b)
                             kernel = players[side]._refreshed_kernel(mine[side])
                             if kernel is not mine[side]:
                                 mine[side] = kernel
                                 records[side] = kernel.packed(handles[side])
+                                args = tuple(_session_row(r, b) for r in records)
                 if bar is not None:
                     with lock:
                         bar.update(size)

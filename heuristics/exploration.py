@@ -31,6 +31,14 @@ per-session policy ``(B, S)``. So the learner runs it on the compiled session lo
 counts the successors in place and refreshes the policy between chunks of
 ``refresh_every`` games (docs/learned-heuristics.md); in lock-step the counts come from
 :meth:`ExplorationHeuristic.observe`. Both give the same bits.
+
+A refresh does not start over: the model only gains steps, so distances only shrink, and
+each session keeps what its last refresh found (which steps it had, its distances, each
+state's observed predecessors). The steps seen since then lower distances from where
+they enter, and only the states they reach are looked at again: the same policy as
+:func:`shortest_path_policy` on all the counts (tests/test_learned_heuristics.py), at a
+fraction of its cost (10.6 ms for 30 sessions of 1520 states before; about 1.6 ms, 55 µs a
+session, on average over a run of 5000 games at K = 100).
 """
 
 from __future__ import annotations

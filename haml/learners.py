@@ -462,12 +462,14 @@ class MinimaxLearner:
         in place, as the heuristic from exploration's), else with the new ones. Nothing
         else in a kernel changes with a refresh; the planner is not asked again (the
         sessions' games clocks differ in the middle of play, haml.playing._play_chunks)."""
-        if kernel.successors.size:
-            counted = self._counted(kernel.table.shape[0])
-            if counted["successors"] is not kernel.successors:
-                kernel = attrs.evolve(kernel, **counted)
+        h = self.heuristic
+        if kernel.successors.size and h.successor_counts() is not kernel.successors:
+            kernel = attrs.evolve(kernel, **self._counted(kernel.table.shape[0]))
         if not kernel.heuristic:
             return kernel  # xi = 0 (the planner's decision stands): the loop reads no H
+        sparse = h.sparse_form()
+        if sparse is not None and sparse[0] is kernel.policy and sparse[1] is kernel.margins:
+            return kernel  # the same arrays, checked when the kernel was built
         sparse = self._sparse_heuristic()
         if sparse is None:
             raise RuntimeError(f"heuristic {type(self.heuristic).__name__}.sparse_form() "

@@ -548,10 +548,33 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                           np.zeros((B, size), np.bool_))
                    for size in set(sizes)} if len(sizes) > 1 else {}
 
+        def renew(b, mine, records):
+            """Session ``b``'s kernels of the refreshing players with their heuristics'
+            arrays now; whether any changed (a refresh that replaced them: the sessions
+            playing at the same time in other threads would count into or read the old
+            ones, so that is refused)."""
+            changed = False
+            for side in refreshing:
+                kernel = players[side]._refreshed_kernel(mine[side])
+                if kernel is not mine[side]:
+                    if threads > 1 and B > 1:
+                        raise RuntimeError(
+                            f"heuristic {type(players[side].heuristic).__name__} replaced "
+                            f"its successor counts or sparse form arrays in a refresh; with "
+                            f"threads={threads} other sessions use them at the same time: "
+                            f"refresh them in place, or play with threads=1")
+                    mine[side] = kernel
+                    records[side] = kernel.packed(handles[side])
+                    changed = True
+            return changed
+
         def session(b):
             buffers[b], position = streams._session_state(b)
             buf = buffers[b]
             mine, records = list(kernels), list(packed)
+            if refreshing:  # the arrays as the sessions before this one left them
+                with lock:
+                    renew(b, mine, records)
             args = tuple(_session_row(r, b) for r in records)
             work = mine[0].scratch(), mine[1].scratch()  # reused: the chunks run in turn
             s = int(states[b])
@@ -579,11 +602,8 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                     with lock:  # if its games clock is now a multiple of refresh_every
                         for side in refreshing:
                             players[side]._refresh_session(b)
-                            kernel = players[side]._refreshed_kernel(mine[side])
-                            if kernel is not mine[side]:
-                                mine[side] = kernel
-                                records[side] = kernel.packed(handles[side])
-                                args = tuple(_session_row(r, b) for r in records)
+                        if renew(b, mine, records):
+                            args = tuple(_session_row(r, b) for r in records)
                 if bar is not None:
                     with lock:
                         bar.update(size)

@@ -601,6 +601,53 @@ def test_exploration_on_the_session_loop_gives_lock_steps_bits(moves, side):
             np.testing.assert_array_equal(a, b)
 
 
+def test_a_refresh_that_replaces_its_arrays_plays_the_same_bits_on_the_loop():
+    """The session loop picks up a heuristic's new counts, policy and margins arrays after
+    a refresh (here replaced by copies each time), as lock-step reads them; a sparse form
+    that disappears in the middle of play on the loop is an error, not a silent H = 0."""
+    game = soccer()
+
+    class Replacing(ExplorationHeuristic):
+        def refresh(self, sessions, q=None):
+            super().refresh(sessions, q)
+            self._counts = self._counts.copy()
+            self._policy = self._policy.copy()
+            self._margins = self._margins.copy()
+
+    def run(compiled):
+        h = Replacing(game, 0, 3)
+        learner = hammq(game, h)
+        rng = SessionStreams.from_seed(2, 3)
+        if compiled:
+            assert explain(game, learner, UniformRandom(5), rng).path == "session loop"
+        out = play(game, learner, UniformRandom(5), 10, rng, progress=False,
+                   compiled=compiled)
+        return out.returns, learner.table, h.successor_counts(), h.policy(), \
+            rng.random((3, 2))
+
+    reference = run(False)
+    assert (reference[3] >= 0).any()
+    for a, b in zip(reference, run(True), strict=True):
+        np.testing.assert_array_equal(a, b)
+    # with threads, other sessions would count into the replaced arrays: refused
+    with pytest.raises(RuntimeError, match="in place"):
+        play(game, hammq(game, Replacing(game, 0, 3)), UniformRandom(5), 10,
+             SessionStreams.from_seed(2, 3), progress=False, threads=2)
+
+    class Vanishing(ExplorationHeuristic):
+        def refresh(self, sessions, q=None):
+            super().refresh(sessions, q)
+            self.gone = True
+
+        def sparse_form(self):
+            return None if getattr(self, "gone", False) else super().sparse_form()
+
+    learner = hammq(game, Vanishing(game, 0, 3))
+    with pytest.raises(RuntimeError, match="sparse_form"):
+        play(game, learner, UniformRandom(5), 10, SessionStreams.from_seed(2, 3),
+             progress=False)
+
+
 def test_the_loop_counts_only_for_a_counting_heuristic():
     """A fixed heuristic's learner passes no counts; a wrong counts array is refused."""
     game = soccer()

@@ -450,6 +450,38 @@ class MinimaxLearner:
             rate=self._rate_code,
             solver=self._fallback_solver(), **self._counted(n_sessions))
 
+    def _refresh_session(self, b: int) -> None:
+        """:meth:`_refresh_heuristic` for session ``b`` alone, whose game has just ended
+        (the session loop's, after each chunk of a session's games)."""
+        K = self._refresh_every
+        if K is not None and int(self.games[b]) % K == 0:
+            self.heuristic.refresh(np.array([b], np.int64), self.q)
+
+    def _refreshed_kernel(self, kernel: PlayerKernel) -> PlayerKernel:
+        """``kernel`` (this learner's :meth:`_session_kernel`) after its heuristic's
+        ``refresh``: the same object while the sparse form is the same arrays (a refresh
+        in place, as the heuristic from exploration's), else with the new ones. Nothing
+        else in a kernel changes with a refresh; the planner is not asked again (the
+        sessions' games clocks differ in the middle of play, haml.playing._play_chunks)."""
+        h = self.heuristic
+        if kernel.successors.size and h.successor_counts() is not kernel.successors:
+            kernel = attrs.evolve(kernel, **self._counted(kernel.table.shape[0]))
+        if not kernel.heuristic:
+            return kernel  # xi = 0 (the planner's decision stands): the loop reads no H
+        sparse = h.sparse_form()
+        if sparse is not None and sparse[0] is kernel.policy and sparse[1] is kernel.margins:
+            return kernel  # the same arrays, checked when the kernel was built
+        sparse = self._sparse_heuristic()
+        if sparse is None:
+            raise RuntimeError(f"heuristic {type(self.heuristic).__name__}.sparse_form() "
+                               f"became None after a refresh, in the middle of play on the "
+                               f"session loop; a refreshed heuristic must keep a sparse form")
+        policy = np.ascontiguousarray(sparse[0], np.int64)
+        margins = np.ascontiguousarray(sparse[1], np.float64)
+        if policy is kernel.policy and margins is kernel.margins:
+            return kernel
+        return attrs.evolve(kernel, policy=policy, margins=margins)
+
     def _counted(self, n_sessions: int) -> dict:
         """The heuristic's ``successor_counts()`` for the loop to count into, checked (the
         loop writes to it), with this learner's view of the game; ``{}`` when none."""
@@ -458,11 +490,11 @@ class MinimaxLearner:
             return {}
         counts = get()
         shape = (n_sessions, *self._view.next_state.shape)
-        if not (type(counts) is np.ndarray and counts.dtype == np.int64
+        if not (type(counts) is np.ndarray and counts.dtype == np.int32
                 and counts.shape == shape and counts.flags.c_contiguous
                 and counts.flags.writeable):
             raise ValueError(f"heuristic {type(self.heuristic).__name__}.successor_counts() "
-                             f"must return a writeable C-contiguous int64 array of shape "
+                             f"must return a writeable C-contiguous int32 array of shape "
                              f"{shape} (B, S, A, O, K), got "
                              f"{getattr(counts, 'dtype', type(counts))} {np.shape(counts)}")
         return {"successors": counts,

@@ -31,6 +31,14 @@ per-session policy ``(B, S)``. So the learner runs it on the compiled session lo
 counts the successors in place and refreshes the policy between chunks of
 ``refresh_every`` games (docs/learned-heuristics.md); in lock-step the counts come from
 :meth:`ExplorationHeuristic.observe`. Both give the same bits.
+
+A refresh does not start over: the model only gains steps, so distances only shrink, and
+each session keeps what its last refresh found (which steps it had, its distances, each
+state's observed predecessors). The steps seen since then lower distances from where
+they enter, and only the states they reach are looked at again: the same policy as
+:func:`shortest_path_policy` on all the counts (tests/test_learned_heuristics.py), at a
+fraction of its cost (10.6 ms for 30 sessions of 1520 states before; about 1.6 ms, 55 µs a
+session, on average over a run of 5000 games at K = 100).
 """
 
 from __future__ import annotations
@@ -42,11 +50,13 @@ import numpy as np
 from haml.game import SECOND, TabularGame
 from haml.heuristic import count_successors
 from haml.heuristics.policy import check_eta, eq6_margin, values_from_margins
+from haml.kernels.tables import COUNT_MAX
 from haml.validation import check_int
 
 __all__ = ["ExplorationHeuristic", "shortest_path_policy"]
 
 _NO_PATH = np.iinfo(np.int64).max // 4
+_BLOCK = 64
 
 
 @numba.njit(cache=True)
@@ -152,21 +162,164 @@ def _session_policy(counts, codes, role, policy, distance, src, act, dst):
             policy[s] = act[e]
 
 
+@numba.njit(cache=True, inline="always")
+def _step_distance(codes, distance, i):
+    """The length of the path that starts with observed step ``i`` (flat ``(s, a, o, k)``)
+    toward a rewarding outcome: 1 if the step rewards, ``1 + d(s')`` if it leads on to a
+    state with a path, else ``_NO_PATH``."""
+    t = codes[i]
+    if t == -1:
+        return 1
+    if t >= 0 and distance[t] < _NO_PATH:
+        return distance[t] + 1
+    return _NO_PATH
+
+
 @numba.njit(cache=True)
-def _refresh(sessions, counts, codes, role, m0, policy, margins):
-    S = counts.shape[1]
-    O = counts.shape[3]
-    n_max = counts[0].size
-    distance = np.empty(S, np.int64)
-    src, act, dst = (np.empty(n_max, np.int64), np.empty(n_max, np.int64),
-                     np.empty(n_max, np.int64))
-    for i in range(sessions.shape[0]):
-        b = sessions[i]
-        _session_policy(counts[b], codes, role, policy[b], distance, src, act, dst)
+def _new_steps(counts, known, new, start, end, n_new):
+    """Append to ``new[:n_new]`` the steps of ``start:end`` observed (``counts > 0``) but
+    not yet ``known``; returns the new length, or -1 if a known step's count is 0 (set by
+    hand: only a rebuild knows the model then)."""
+    for i in range(start, end):
+        seen = counts[i] > 0
+        if seen != known[i]:
+            if not seen:
+                return -1
+            new[n_new] = i
+            n_new += 1
+    return n_new
+
+
+@numba.njit(cache=True)
+def _update_session(counts, codes, role, A, known, distance, head, link, policy, margins,
+                    m0, stale, new, queue, queued, dirty, marked):
+    """One session's refresh, incremental: the same ``policy (S,)`` (and its eq. 6
+    ``margins (S, O)`` from ``m0 (S, A, O)``) as :func:`_session_policy` on ``counts``
+    (flat ``(n,)``), from what the previous refresh left.
+
+    Edges are only ever added to the model (counts grow), so distances only shrink: the
+    steps observed since the last refresh (``known (n,)`` says which ones it had) lower
+    the distances of their states, and the decrease spreads backwards through each
+    state's list of observed predecessor steps (``head (S,)``, ``link (n,)``: a linked
+    list of flat step ids per next state) until nothing improves. Only the states whose
+    steps or successors' distances changed get their action recomputed, by the same rule
+    (the first shortest observed step, ties: the lowest ``a``, then ``o``, then ``k``).
+    ``stale`` (or an edge that disappeared: counts set by hand) rebuilds everything from
+    ``counts``. Work arrays: ``new (n,)``, ``queue``, ``queued``, ``dirty``, ``marked``
+    ``(S,)``. Returns False (the caller clears the session's stale flag)."""
+    S = distance.shape[0]
+    n = counts.shape[0]
+    per_state = n // S
+    per_action = per_state // A
+    O = margins.shape[1]
+    full = stale
+    n_new = 0
+    if not full:
+        # by blocks of a fixed length, first counted without a branch (which the compiler
+        # vectorises: 4 times faster), then read one by one where a step is new
+        top = n - n % _BLOCK
+        for start in range(0, top, _BLOCK):
+            changed = 0
+            for i in range(start, start + _BLOCK):
+                changed += (counts[i] > 0) != known[i]
+            if changed:
+                n_new = _new_steps(counts, known, new, start, start + _BLOCK, n_new)
+                if n_new < 0:
+                    break
+        if n_new >= 0:
+            n_new = _new_steps(counts, known, new, top, n, n_new)
+        full = n_new < 0
+    if full:
+        n_new = 0
+        for i in range(n):
+            known[i] = False
+            if counts[i] > 0:
+                new[n_new] = i
+                n_new += 1
         for s in range(S):
-            a = policy[b, s]
-            for o in range(O):
-                margins[b, s, o] = m0[b, s, a, o] if a >= 0 else 0.0
+            distance[s] = _NO_PATH
+            head[s] = -1
+    # the new steps: into the model and the predecessor lists, their states lowered
+    n_dirty = 0
+    tail = 0
+    for j in range(n_new):
+        i = new[j]
+        known[i] = True
+        t = codes[i]
+        if t >= 0:
+            link[i] = head[t]
+            head[t] = i
+        s = i // per_state
+        d = _step_distance(codes, distance, i)
+        if d < distance[s]:
+            distance[s] = d
+            if not queued[s]:
+                queued[s] = True
+                queue[tail % S] = s
+                tail += 1
+        if d == distance[s] and d < _NO_PATH and not marked[s]:
+            # among the shortest steps: the state's action may change (not otherwise)
+            marked[s] = True
+            dirty[n_dirty] = s
+            n_dirty += 1
+    # a lower distance spreads to the predecessors (label correcting: a state may be
+    # lowered more than once, each time it is queued again; it ends at the shortest)
+    head_ = 0
+    while head_ < tail:
+        t = queue[head_ % S]
+        head_ += 1
+        queued[t] = False
+        e = head[t]
+        while e >= 0:
+            s = e // per_state
+            d = distance[t] + 1
+            if d < distance[s]:
+                distance[s] = d
+                if not queued[s]:
+                    queued[s] = True
+                    queue[tail % S] = s
+                    tail += 1
+            if d == distance[s] and not marked[s]:  # the step through t is among the
+                marked[s] = True                    # shortest now: s's action may change
+                dirty[n_dirty] = s
+                n_dirty += 1
+            e = link[e]
+    if full:  # every state's action anew
+        for s in range(S):
+            if not marked[s]:
+                marked[s] = True
+                dirty[n_dirty] = s
+                n_dirty += 1
+    for j in range(n_dirty):
+        s = dirty[j]
+        marked[s] = False
+        a_best = -1
+        if role[s] != SECOND and distance[s] < _NO_PATH:
+            best = _NO_PATH
+            for i in range(s * per_state, (s + 1) * per_state):
+                if known[i]:
+                    d = _step_distance(codes, distance, i)
+                    if d < best:
+                        best = d
+                        a_best = (i - s * per_state) // per_action
+        policy[s] = a_best
+        for o in range(O):
+            margins[s, o] = m0[s, a_best, o] if a_best >= 0 else 0.0
+    return False
+
+
+@numba.njit(cache=True)
+def _refresh(sessions, counts, codes, role, m0, policy, margins, known, distance, head,
+             link, stale, work):
+    """:func:`_update_session` for each of ``sessions``."""
+    A = counts.shape[2]
+    new, queue, queued, dirty, marked = work
+    for j in range(sessions.shape[0]):
+        b = sessions[j]
+        stale[b] = _update_session(counts[b].reshape(-1), codes.reshape(-1), role, A,
+                                   known[b], distance[b], head[b], link[b], policy[b],
+                                   margins[b], m0[b], stale[b], new, queue, queued, dirty,
+                                   marked)
 
 
 def shortest_path_policy(counts, game: TabularGame, player: int = 0) -> np.ndarray:
@@ -224,6 +377,10 @@ class ExplorationHeuristic:
     _policy: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     _margins: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     _m0: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
+    # the incremental refresh's model of each session (_update_session): derived from the
+    # counts, never saved (``_stale`` rebuilds it from them)
+    _model: tuple | None = attrs.field(init=False, default=None, repr=False)
+    _work: tuple | None = attrs.field(init=False, default=None, repr=False)
 
     def __attrs_post_init__(self):
         self.player = check_int(self.player, "player", minimum=0, maximum=1)
@@ -249,10 +406,23 @@ class ExplorationHeuristic:
             raise ValueError(f"q must be (B, {shape[0]}, {shape[1]}, {shape[2]}), got "
                              f"{q.shape}")
         B = q.shape[0]
-        self._counts = np.zeros((B, *shape), np.int64)
+        self._counts = np.zeros((B, *shape), np.int32)
         self._policy = np.full((B, shape[0]), -1, np.int64)
         self._margins = np.zeros((B, shape[0], shape[2]))
         self._m0 = _eq6_all_actions(q, float(self.eta))
+        self._new_model(B)
+
+    def _new_model(self, B: int) -> None:
+        """The incremental refresh's arrays for ``B`` sessions, stale: the first refresh
+        of each session builds them from its counts."""
+        S = self._view.n_states
+        n = self._view.next_state.size
+        ids = np.int32 if n < 2 ** 31 else np.int64
+        self._model = (np.zeros((B, n), np.bool_), np.full((B, S), _NO_PATH, np.int64),
+                       np.full((B, S), -1, ids), np.full((B, n), -1, ids),
+                       np.ones(B, np.bool_))
+        self._work = (np.empty(n, ids), np.empty(S, np.int64), np.zeros(S, np.bool_),
+                      np.empty(S, np.int64), np.zeros(S, np.bool_))
 
     def observe(self, transition) -> None:
         """Count the successor of each active session's transition (nothing else)."""
@@ -264,7 +434,7 @@ class ExplorationHeuristic:
                          np.asarray(tr.next_states, np.int64), np.asarray(tr.active, bool))
 
     def successor_counts(self) -> np.ndarray:
-        """The model, ``counts (B, S, A, O, K)`` int64, counted in place (by :meth:`observe`
+        """The model, ``counts (B, S, A, O, K)`` int32, counted in place (by :meth:`observe`
         in lock-step, by the compiled session loop there)."""
         self._check_reset()
         return self._counts
@@ -278,7 +448,7 @@ class ExplorationHeuristic:
                                                      or sessions.max() >= B)):
             raise ValueError(f"sessions must be ids in [0, {B}), got {sessions!r}")
         _refresh(sessions, self._counts, self._codes, self._role, self._m0, self._policy,
-                 self._margins)
+                 self._margins, *self._model, self._work)
 
     def sparse_form(self):
         """``(policy (B, S), margins (B, S, O))``: fixed until the next refresh."""
@@ -325,15 +495,20 @@ class ExplorationHeuristic:
             raise ValueError("heuristic state must be a dict with key 'counts'")
         if state["counts"] is None:
             self._counts = self._policy = self._margins = self._m0 = None
+            self._model = self._work = None
             return
         S, A, O, K = self._view.next_state.shape
         counts = state["counts"]
         B = counts.shape[0] if isinstance(counts, np.ndarray) and counts.ndim == 5 else 0
-        expected = {"counts": ((B, S, A, O, K), np.int64), "policy": ((B, S), np.int64),
+        # counts saved as int64 (before they became int32) load when they fit
+        if isinstance(counts, np.ndarray) and counts.dtype == np.int64 and counts.size and (
+                counts.max() <= COUNT_MAX):
+            counts = counts.astype(np.int32)
+        expected = {"counts": ((B, S, A, O, K), np.int32), "policy": ((B, S), np.int64),
                     "margins": ((B, S, O), np.float64),
                     "initial_margins": ((B, S, A, O), np.float64)}
         for key, (shape, dtype) in expected.items():
-            x = state.get(key)
+            x = counts if key == "counts" else state.get(key)
             if not isinstance(x, np.ndarray) or x.dtype != dtype or x.shape != shape or (
                     B == 0):
                 raise ValueError(f"heuristic state[{key!r}] must be a {np.dtype(dtype)} "
@@ -344,10 +519,11 @@ class ExplorationHeuristic:
                                     and np.isfinite(state["initial_margins"]).all()):
             raise ValueError("heuristic state holds out-of-range actions, negative counts or "
                              "non-finite margins")
-        self._counts = counts.copy()
+        self._counts = np.array(counts, np.int32)  # a copy
         self._policy = state["policy"].copy()
         self._margins = state["margins"].copy()
         self._m0 = state["initial_margins"].copy()
+        self._new_model(B)
 
     def _check_reset(self):
         if self._counts is None:

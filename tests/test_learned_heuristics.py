@@ -33,6 +33,7 @@ from haml.heuristics import (
 from haml.heuristics.cases import retrieve
 from haml.heuristics.exploration import shortest_path_policy
 from haml.heuristics.transfer import greedy_policy, maxmin_policy, transferred_policy
+from haml.kernels.tables import COUNT_MAX
 from haml.persist import load_player, save_player
 from haml.schedules import Harmonic
 from tests.strategies_games import game_specs
@@ -118,6 +119,80 @@ def test_counting_takes_the_first_matching_slot_of_active_sessions():
                      np.array([0, 0]), np.array([1, 0]), np.array([True, False]))
     assert counts[0, 0, 0, 0].tolist() == [1, 0, 0]  # slot 0, not the equal slot 1
     assert counts[1].sum() == 0  # an idle session learns nothing
+    # int32 counts stop at their largest value instead of wrapping around to negative
+    counts = np.zeros((1, 2, 1, 1, 3), np.int32)
+    counts[0, 0, 0, 0, 0] = COUNT_MAX - 1
+    for _ in range(2):
+        count_successors(counts, next_state, np.array([0]), np.array([0]), np.array([0]),
+                         np.array([1]), np.array([True]))
+    assert counts[0, 0, 0, 0, 0] == COUNT_MAX == 2**31 - 1
+
+
+def test_exploration_loads_counts_saved_as_int64():
+    """States saved when the counts were int64 load (as int32) when they fit."""
+    game = soccer()
+    h = ExplorationHeuristic.for_game(game, 0, refresh_every=2)
+    learner = hammq(game, h)
+    play(game, learner, UniformRandom(5), 4, SessionStreams.from_seed(3, 2), progress=False)
+    state = h.get_state()
+    assert state["counts"].dtype == np.int32
+    old = dict(state, counts=state["counts"].astype(np.int64))
+    again = ExplorationHeuristic.for_game(game, 0, refresh_every=2)
+    again.set_state(old)
+    assert again.successor_counts().dtype == np.int32
+    np.testing.assert_array_equal(again.successor_counts(), state["counts"])
+    old["counts"][0, 0, 0, 0, 0] = 2**31
+    with pytest.raises(ValueError, match="counts"):
+        again.set_state(old)
+
+
+@settings(max_examples=40, deadline=None)
+@given(spec=game_specs(n_states=(2, 12), n_outcomes=(1, 3), terminal_probability=(0.2, 0.5)),
+       seed=st.integers(0, 2**32 - 1), player=st.integers(0, 1), rounds=st.integers(1, 8))
+def test_the_incremental_refresh_is_the_shortest_path_policy_of_the_counts(spec, seed,
+                                                                         player, rounds):
+    """Each refresh of a session, which updates its model only by the steps observed
+    since the last one, gives what shortest paths on all its counts give (the policy
+    and eq. 6's margins on the initial Q), also after counts were removed by hand and
+    after a set_state."""
+    game = spec.game()
+    rng = np.random.default_rng(seed)
+    B = 2
+    S, A, O, _ = game.as_seen_by(player).next_state.shape
+    q = rng.normal(size=(B, S, A, O))
+    h = ExplorationHeuristic.for_game(game, player, refresh_every=1, eta=0.5)
+    h.reset(q)
+    m0 = q.max(axis=2, keepdims=True) - q + 0.5  # eq. 6 for every action
+
+    def check():
+        policy, margins = h.sparse_form()
+        for b in range(B):
+            expected = shortest_path_policy(h.successor_counts()[b], game, player)
+            np.testing.assert_array_equal(policy[b], expected)
+            gathered = np.where((expected >= 0)[:, None],
+                                m0[b, np.arange(S), np.maximum(expected, 0)], 0.0)
+            np.testing.assert_array_equal(margins[b], gathered)
+
+    for r in range(rounds):
+        counts = h.successor_counts()
+        flat = counts.reshape(B, -1)
+        for b in range(B):
+            steps = rng.integers(0, flat.shape[1], rng.integers(0, 3 * S))
+            np.add.at(flat[b], steps, 1)
+        if r == rounds // 2 and r:  # observed steps removed by hand: a rebuild
+            seen = np.flatnonzero(flat[0])
+            flat[0, seen[rng.random(seen.size) < 0.5]] = 0
+        sessions = rng.permutation(B)[:rng.integers(1, B + 1)]
+        before = h.policy()
+        h.refresh(sessions)
+        untouched = np.setdiff1d(np.arange(B), sessions)
+        np.testing.assert_array_equal(h.policy()[untouched], before[untouched])
+        h.refresh(np.arange(B))
+        check()
+        if r == 0:  # a saved state continues to the same refreshes
+            again = ExplorationHeuristic.for_game(game, player, refresh_every=1, eta=0.5)
+            again.set_state(h.get_state())
+            h = again
 
 
 def _exploration_run(game, compiled_learner, sizes, *, every=3, compiled=False, seed=4,
@@ -526,6 +601,53 @@ def test_exploration_on_the_session_loop_gives_lock_steps_bits(moves, side):
             np.testing.assert_array_equal(a, b)
 
 
+def test_a_refresh_that_replaces_its_arrays_plays_the_same_bits_on_the_loop():
+    """The session loop picks up a heuristic's new counts, policy and margins arrays after
+    a refresh (here replaced by copies each time), as lock-step reads them; a sparse form
+    that disappears in the middle of play on the loop is an error, not a silent H = 0."""
+    game = soccer()
+
+    class Replacing(ExplorationHeuristic):
+        def refresh(self, sessions, q=None):
+            super().refresh(sessions, q)
+            self._counts = self._counts.copy()
+            self._policy = self._policy.copy()
+            self._margins = self._margins.copy()
+
+    def run(compiled):
+        h = Replacing(game, 0, 3)
+        learner = hammq(game, h)
+        rng = SessionStreams.from_seed(2, 3)
+        if compiled:
+            assert explain(game, learner, UniformRandom(5), rng).path == "session loop"
+        out = play(game, learner, UniformRandom(5), 10, rng, progress=False,
+                   compiled=compiled)
+        return out.returns, learner.table, h.successor_counts(), h.policy(), \
+            rng.random((3, 2))
+
+    reference = run(False)
+    assert (reference[3] >= 0).any()
+    for a, b in zip(reference, run(True), strict=True):
+        np.testing.assert_array_equal(a, b)
+    # with threads, other sessions would count into the replaced arrays: refused
+    with pytest.raises(RuntimeError, match="in place"):
+        play(game, hammq(game, Replacing(game, 0, 3)), UniformRandom(5), 10,
+             SessionStreams.from_seed(2, 3), progress=False, threads=2)
+
+    class Vanishing(ExplorationHeuristic):
+        def refresh(self, sessions, q=None):
+            super().refresh(sessions, q)
+            self.gone = True
+
+        def sparse_form(self):
+            return None if getattr(self, "gone", False) else super().sparse_form()
+
+    learner = hammq(game, Vanishing(game, 0, 3))
+    with pytest.raises(RuntimeError, match="sparse_form"):
+        play(game, learner, UniformRandom(5), 10, SessionStreams.from_seed(2, 3),
+             progress=False)
+
+
 def test_the_loop_counts_only_for_a_counting_heuristic():
     """A fixed heuristic's learner passes no counts; a wrong counts array is refused."""
     game = soccer()
@@ -535,7 +657,7 @@ def test_the_loop_counts_only_for_a_counting_heuristic():
 
     class Wrong(ExplorationHeuristic):
         def successor_counts(self):
-            return super().successor_counts().astype(np.int32)
+            return super().successor_counts().astype(np.int64)
 
     learner = hammq(game, Wrong(game, 0, 3))
     learner.reset(2, SessionStreams.from_seed(0, 2))

@@ -442,7 +442,7 @@ def test_warm_started_solves_keep_every_v_the_value_of_its_q(make):
          progress=False)
     A, O = learner._shape
     q = learner.table[:, :, :A * O].reshape(-1, A, O)
-    v, pi = Simplex().solve(q)
+    v, _ = Simplex().solve(q)
     np.testing.assert_allclose(learner.table[:, :, A * O].reshape(-1), v, rtol=0, atol=1e-9)
     got = learner.table[:, :, A * O + 1:A * O + 1 + A].reshape(-1, A)
     assert np.all(np.einsum("na,nao->no", got, q).min(axis=1) >= v - 1e-9)

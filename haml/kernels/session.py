@@ -284,7 +284,7 @@ def _simplex_here(p, role, s):
 @numba.njit(cache=True, inline="always")
 def _solve(p, row, m3, mf, work, basis, strategy, simplex, hint):
     """Value of the flat scores ``row`` into ``strategy`` by the player's compiled solver
-    (eq. 2 warm-started from ``hint`` if it is not empty), or by its solver object when
+    (eq. 2 warm-started from ``hint`` unless it is None), or by its solver object when
     the compiled solve fails (which raises or resolves it)."""
     ok, value = solve_one(row, m3, mf, simplex, p.tol, p.max_pivots, work, basis, strategy,
                           hint)

@@ -550,65 +550,74 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
 
         def renew(b, mine, records):
             """Session ``b``'s kernels of the refreshing players with their heuristics'
-            arrays now; whether any changed (a refresh that replaced them: the sessions
-            playing at the same time in other threads would count into or read the old
-            ones, so that is refused)."""
+            arrays now (a refresh may have replaced them); whether any changed."""
             changed = False
             for side in refreshing:
                 kernel = players[side]._refreshed_kernel(mine[side])
                 if kernel is not mine[side]:
-                    if threads > 1 and B > 1:
-                        raise RuntimeError(
-                            f"heuristic {type(players[side].heuristic).__name__} replaced "
-                            f"its successor counts or sparse form arrays in a refresh; with "
-                            f"threads={threads} other sessions use them at the same time: "
-                            f"refresh them in place, or play with threads=1")
                     mine[side] = kernel
                     records[side] = kernel.packed(handles[side])
                     changed = True
             return changed
 
-        def session(b):
+        def start(b):
+            """Session ``b``'s state between its chunks: where it stands, its kernels."""
             buffers[b], position = streams._session_state(b)
-            buf = buffers[b]
             mine, records = list(kernels), list(packed)
             if refreshing:  # the arrays as the sessions before this one left them
                 with lock:
                     renew(b, mine, records)
-            args = tuple(_session_row(r, b) for r in records)
-            work = mine[0].scratch(), mine[1].scratch()  # reused: the chunks run in turn
-            s = int(states[b])
-            done = 0
-            for c, size in enumerate(sizes):
-                if c:  # a new call of play: the session's next game starts here, drawn
-                    # as game.reset draws it from SessionStreams (a fresh buffer when none
-                    # is left; one compiled call with the Generator cost 8 to 30 us)
-                    if position + 1 > buf.shape[0]:
-                        streams.generators[b].random(out=buf)
-                        position = 0
-                    s = initial_state[inverse_cdf(initial_cdf, buf[position])]
-                    position += 1
-                ret, length, term = scratch.get(size, (out_ret, out_len, out_term))
-                n, position = loop.run_session(
-                    b, int(s), streams.generators[b], buf, position, draws, arrays,
-                    horizon, size, ret, length, term, *args, *work, mine[0].warm,
-                    mine[1].warm)
-                n_steps[b] += n
-                if scratch:
-                    out_ret[b, done:done + size] = ret[b]
-                    out_len[b, done:done + size] = length[b]
-                    out_term[b, done:done + size] = term[b]
-                done += size
-                if refreshing:
-                    with lock:  # if its games clock is now a multiple of refresh_every
-                        for side in refreshing:
-                            players[side]._refresh_session(b)
-                        if renew(b, mine, records):
-                            args = tuple(_session_row(r, b) for r in records)
-                if bar is not None:
-                    with lock:
-                        bar.update(size)
-            positions[b] = position
+            return {"b": b, "position": position, "s": int(states[b]), "done": 0,
+                    "mine": mine, "records": records,
+                    "args": tuple(_session_row(r, b) for r in records),
+                    # reused: a session's chunks run in turn
+                    "work": (mine[0].scratch(), mine[1].scratch())}
+
+        def play_chunk(run, c):
+            """Chunk ``c`` of the session of ``run``: ``sizes[c]`` games, one call."""
+            b, size, mine = run["b"], sizes[c], run["mine"]
+            buf, position, s = buffers[b], run["position"], run["s"]
+            if c:  # a new call of play: the session's next game starts here, drawn
+                # as game.reset draws it from SessionStreams (a fresh buffer when none
+                # is left; one compiled call with the Generator cost 8 to 30 us)
+                if position + 1 > buf.shape[0]:
+                    streams.generators[b].random(out=buf)
+                    position = 0
+                s = initial_state[inverse_cdf(initial_cdf, buf[position])]
+                position += 1
+            ret, length, term = scratch.get(size, (out_ret, out_len, out_term))
+            n, position = loop.run_session(
+                b, int(s), streams.generators[b], buf, position, draws, arrays,
+                horizon, size, ret, length, term, *run["args"], *run["work"],
+                mine[0].warm, mine[1].warm)
+            n_steps[b] += n
+            done = run["done"]
+            if scratch:
+                out_ret[b, done:done + size] = ret[b]
+                out_len[b, done:done + size] = length[b]
+                out_term[b, done:done + size] = term[b]
+            run["position"], run["done"] = position, done + size
+
+        def after_chunk(run, c):
+            """The session's refreshes after chunk ``c`` (if its games clock is now a
+            multiple of a refresh_every), and the progress bar."""
+            b = run["b"]
+            if refreshing:
+                with lock:
+                    for side in refreshing:
+                        players[side]._refresh_session(b)
+                    if renew(b, run["mine"], run["records"]):
+                        run["args"] = tuple(_session_row(r, b) for r in run["records"])
+            if bar is not None:
+                with lock:
+                    bar.update(sizes[c])
+
+        def session(b):
+            run = start(b)
+            for c in range(len(sizes)):
+                play_chunk(run, c)
+                after_chunk(run, c)
+            positions[b] = run["position"]
 
         if threads == 1 or B == 1:
             for b in range(B):
@@ -617,8 +626,25 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
             from concurrent.futures import ThreadPoolExecutor
 
             with ThreadPoolExecutor(max_workers=min(threads, B)) as pool:
-                for future in [pool.submit(session, b) for b in range(B)]:
-                    future.result()
+                if len(sizes) == 1:
+                    for future in [pool.submit(session, b) for b in range(B)]:
+                        future.result()
+                else:
+                    # chunk by chunk over the sessions, refreshing between: a refresh
+                    # may replace a heuristic's arrays, which the sessions playing in
+                    # the other threads would otherwise still count into or read
+                    runs = [start(b) for b in range(B)]
+                    for c in range(len(sizes)):
+                        for future in [pool.submit(play_chunk, run, c) for run in runs]:
+                            future.result()
+                        for run in runs:
+                            after_chunk(run, c)
+                        for run in runs:  # every session on the arrays the last left
+                            if renew(run["b"], run["mine"], run["records"]):
+                                run["args"] = tuple(_session_row(r, run["b"])
+                                                    for r in run["records"])
+                    for run in runs:
+                        positions[run["b"]] = run["position"]
         # a session that is done draws nothing more, as in lock-step
         streams._set_session_states(buffers, positions)
     finally:

@@ -578,10 +578,11 @@ def test_a_misleading_learned_heuristic_does_not_prevent_convergence(spec):
 def test_exploration_on_the_session_loop_gives_lock_steps_bits(moves, side):
     """The session loop counts the successors (the learner's view, either side) and
     refreshes between chunks: the same outcomes, tables, counts, policies and streams as
-    lock-step, in one call and in chunks that cut across the refreshes."""
+    lock-step, in one call and in chunks that cut across the refreshes, on one thread or
+    two (which play the sessions chunk by chunk)."""
     game = soccer(moves=moves)
 
-    def run(compiled, sizes):
+    def run(compiled, sizes, threads=1):
         h = ExplorationHeuristic.for_game(game, side, refresh_every=3)
         learner = hammq(game, h, player=side)
         players = (learner, UniformRandom(5)) if side == 0 else (UniformRandom(5), learner)
@@ -589,15 +590,16 @@ def test_exploration_on_the_session_loop_gives_lock_steps_bits(moves, side):
         if compiled:
             assert explain(game, *players, rng).path == "session loop"
         returns = np.concatenate([play(game, *players, n, rng, progress=False,
-                                       compiled=compiled, reset_players=i == 0).returns
+                                       compiled=compiled, reset_players=i == 0,
+                                       threads=threads).returns
                                   for i, n in enumerate(sizes)], axis=1)
         return returns, learner.table, learner.steps, learner.games, h.successor_counts(), \
             h.policy(), rng.random((3, 2))
 
     reference = run(False, [10])
     assert (reference[5] >= 0).any() and reference[4].sum() > 0
-    for sizes in ([10], [4, 6], [1, 1, 8]):
-        for a, b in zip(reference, run(True, sizes), strict=True):
+    for sizes, threads in (([10], 1), ([4, 6], 1), ([1, 1, 8], 1), ([10], 2), ([4, 6], 2)):
+        for a, b in zip(reference, run(True, sizes, threads), strict=True):
             np.testing.assert_array_equal(a, b)
 
 
@@ -614,25 +616,23 @@ def test_a_refresh_that_replaces_its_arrays_plays_the_same_bits_on_the_loop():
             self._policy = self._policy.copy()
             self._margins = self._margins.copy()
 
-    def run(compiled):
+    def run(compiled, threads=1):
         h = Replacing(game, 0, 3)
         learner = hammq(game, h)
         rng = SessionStreams.from_seed(2, 3)
         if compiled:
             assert explain(game, learner, UniformRandom(5), rng).path == "session loop"
         out = play(game, learner, UniformRandom(5), 10, rng, progress=False,
-                   compiled=compiled)
+                   compiled=compiled, threads=threads)
         return out.returns, learner.table, h.successor_counts(), h.policy(), \
             rng.random((3, 2))
 
     reference = run(False)
     assert (reference[3] >= 0).any()
-    for a, b in zip(reference, run(True), strict=True):
-        np.testing.assert_array_equal(a, b)
-    # with threads, other sessions would count into the replaced arrays: refused
-    with pytest.raises(RuntimeError, match="in place"):
-        play(game, hammq(game, Replacing(game, 0, 3)), UniformRandom(5), 10,
-             SessionStreams.from_seed(2, 3), progress=False, threads=2)
+    # with threads the sessions play chunk by chunk, every one on the replaced arrays
+    for threads in (1, 2):
+        for a, b in zip(reference, run(True, threads), strict=True):
+            np.testing.assert_array_equal(a, b)
 
     class Vanishing(ExplorationHeuristic):
         def refresh(self, sessions, q=None):

@@ -190,6 +190,25 @@ def _new_steps(counts, known, new, start, end, n_new):
     return n_new
 
 
+@numba.njit(cache=True, inline="always")
+def _lower(s, d, distance, queued, queue, tail, marked, dirty, n_dirty):
+    """A step of length ``d`` from state ``s`` seen: ``s`` lowered to ``d`` (and queued,
+    once, to spread it to its predecessors) if that is shorter; if the step is among
+    ``s``'s shortest now, ``s`` is marked for its action to be recomputed (not otherwise).
+    Returns the queue's new tail and the number of marked states."""
+    if d < distance[s]:
+        distance[s] = d
+        if not queued[s]:
+            queued[s] = True
+            queue[tail % queue.shape[0]] = s
+            tail += 1
+    if d == distance[s] and d < _NO_PATH and not marked[s]:
+        marked[s] = True
+        dirty[n_dirty] = s
+        n_dirty += 1
+    return tail, n_dirty
+
+
 @numba.njit(cache=True)
 def _update_session(counts, codes, role, A, known, distance, head, link, policy, margins,
                     m0, stale, new, queue, queued, dirty, marked):
@@ -249,19 +268,8 @@ def _update_session(counts, codes, role, A, known, distance, head, link, policy,
         if t >= 0:
             link[i] = head[t]
             head[t] = i
-        s = i // per_state
-        d = _step_distance(codes, distance, i)
-        if d < distance[s]:
-            distance[s] = d
-            if not queued[s]:
-                queued[s] = True
-                queue[tail % S] = s
-                tail += 1
-        if d == distance[s] and d < _NO_PATH and not marked[s]:
-            # among the shortest steps: the state's action may change (not otherwise)
-            marked[s] = True
-            dirty[n_dirty] = s
-            n_dirty += 1
+        tail, n_dirty = _lower(i // per_state, _step_distance(codes, distance, i), distance,
+                               queued, queue, tail, marked, dirty, n_dirty)
     # a lower distance spreads to the predecessors (label correcting: a state may be
     # lowered more than once, each time it is queued again; it ends at the shortest)
     head_ = 0
@@ -271,18 +279,8 @@ def _update_session(counts, codes, role, A, known, distance, head, link, policy,
         queued[t] = False
         e = head[t]
         while e >= 0:
-            s = e // per_state
-            d = distance[t] + 1
-            if d < distance[s]:
-                distance[s] = d
-                if not queued[s]:
-                    queued[s] = True
-                    queue[tail % S] = s
-                    tail += 1
-            if d == distance[s] and not marked[s]:  # the step through t is among the
-                marked[s] = True                    # shortest now: s's action may change
-                dirty[n_dirty] = s
-                n_dirty += 1
+            tail, n_dirty = _lower(e // per_state, distance[t] + 1, distance, queued, queue,
+                                   tail, marked, dirty, n_dirty)
             e = link[e]
     if full:  # every state's action anew
         for s in range(S):

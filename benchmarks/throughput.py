@@ -118,11 +118,14 @@ def main() -> None:
                              "thread)")
     parser.add_argument("--warm-simplex", action="store_true",
                         help="also measure Simplex(warm_start=True) (one thread)")
-    parser.add_argument("--one", nargs=5, metavar=("MOVES", "B", "THREADS", "COMPILED", "WARM"),
-                        help=argparse.SUPPRESS)  # one measurement, in this process
+    # one measurement, in this process: MOVES B THREADS COMPILED [WARM] (benchmarks/compare.py
+    # passes the first four, to this tree and to older ones)
+    parser.add_argument("--one", nargs="+", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        moves, b, threads, compiled, warm = args.one
+        if len(args.one) not in (4, 5):
+            parser.error(f"--one takes MOVES B THREADS COMPILED [WARM], got {args.one}")
+        moves, b, threads, compiled, warm = (*args.one, "0")[:5]
         print(json.dumps(measure(int(b), moves, min_steps=args.min_steps,
                                  threads=int(threads), compiled=bool(int(compiled)),
                                  warm_start=bool(int(warm)))))

@@ -446,32 +446,3 @@ def test_warm_started_solves_keep_every_v_the_value_of_its_q(make):
     np.testing.assert_allclose(learner.table[:, :, A * O].reshape(-1), v, rtol=0, atol=1e-9)
     got = learner.table[:, :, A * O + 1:A * O + 1 + A].reshape(-1, A)
     assert np.all(np.einsum("na,nao->no", got, q).min(axis=1) >= v - 1e-9)
-
-
-@settings(max_examples=300, deadline=None)
-@given(st.integers(1, 5), st.integers(1, 5), st.data())
-def test_eq5s_maxmin_from_v_and_pi_is_the_whole_matrix_s(A, O, data):
-    """maxmin_suggested_one (the act's eq. 3 of Q + xi H from Q's stored V and pi) gives
-    the row maxmin_one of the whole raised matrix gives, ties included, whenever it answers;
-    it declines (-1) only when the suggested row is Q's own argmax."""
-    from haml.kernels.maxmin import maxmin_one
-    from haml.kernels.tables import maxmin_suggested_one
-
-    values = st.sampled_from([-1.0, 0.0, 0.5, 1.0]) | st.floats(-2.0, 2.0)
-    q = np.array(data.draw(st.lists(values, min_size=A * O, max_size=A * O)))
-    margins = np.array(data.draw(st.lists(values, min_size=O, max_size=O)))
-    xi = data.draw(st.sampled_from([1.0, 0.5, 2.0]))
-    a = data.draw(st.integers(0, A - 1))
-    v, a_star, _ = maxmin_one(q, A, O)
-    t = np.zeros((1, 1, A * O + 1 + A))
-    t[0, 0, :A * O] = q
-    t[0, 0, A * O] = v
-    t[0, 0, A * O + 1 + a_star] = 1.0
-    raised = q.copy()
-    raised[a * O:(a + 1) * O] += xi * margins
-    _, want, _ = maxmin_one(raised, A, O)
-    got = maxmin_suggested_one(t, 0, 0, A, O, a, xi, margins)
-    if a == a_star:
-        assert got == -1
-    else:
-        assert got == want

@@ -46,7 +46,6 @@ from haml.kernels.tables import (
     add_margins_one,
     count_successor_one,
     learning_rate_one,
-    maxmin_suggested_one,
     minimax_target_one,
     slice_update,
     solve_one,
@@ -315,18 +314,10 @@ def _act(p, table, role, policy, margins, probs, b, s, n_steps, n_games, u0, u1,
     if p.heuristic and policy[s] >= 0:
         xi = schedule_value(p.xi_form, n_games if p.xi_form[4] else n_steps)
         if xi != 0.0:  # eq. 5: the maximin strategy of Q + xi H
-            simplex = _simplex_here(p, role, s)
-            if not simplex:  # eq. 3 from Q's V and pi, where they tell the row
-                arg = maxmin_suggested_one(table, b, s, A, O, policy[s], xi, margins[b, s])
-                if arg >= 0:
-                    for j in range(A):
-                        strategy[j] = 0.0
-                    strategy[arg] = 1.0
-                    return epsilon_greedy_one(strategy, epsilon, u0, u1)
             for i in range(c):
                 mf[i] = table[b, s, i]
             add_margins_one(mf, policy[s], A, O, xi, margins[b, s])
-            _solve(p, mf, m3, mf, work, basis, strategy, simplex, None)
+            _solve(p, mf, m3, mf, work, basis, strategy, _simplex_here(p, role, s), None)
             return epsilon_greedy_one(strategy, epsilon, u0, u1)
     # no suggestion (or xi = 0): the scores are Q, whose maximin strategy every update keeps
     return epsilon_greedy_one(table[b, s, c + 1:c + 1 + A], epsilon, u0, u1)

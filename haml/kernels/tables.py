@@ -64,47 +64,6 @@ def solve_one(row, m3, mf, simplex, tol, max_pivots, work, basis, strategy, hint
 
 
 @numba.njit(cache=True, inline="always")
-def maxmin_suggested_one(t, b, s, A, O, a, xi, margins):
-    """Eq. 3 of eq. 5's scores ``Q + xi H`` in a state solved by MaxMin, where H raises
-    only the suggested row ``a`` (``add_margins_one``), from Q's stored V and pi: the
-    argmax row that :func:`~haml.kernels.maxmin.maxmin_one` of the whole matrix gives, or
-    -1 when only the whole matrix tells (``a`` is Q's own argmax, an entry is not finite,
-    ``a`` is out of range).
-
-    The rows other than ``a`` are Q's: their best worst case is V, first reached at Q's
-    argmax ``a*`` (pi is its one-hot), unless ``a* == a``. So the new argmax is ``a`` if its
-    raised worst case beats V, ``a*`` if it is below, and the lower of the two on a tie
-    (eq. 3's ties go to the lowest row): the same row, and so the same bits, from 5
-    entries instead of 25."""
-    if a < 0 or a >= A:
-        return -1
-    c = A * O
-    best = -1
-    for j in range(A):
-        if t[b, s, c + 1 + j] == 1.0:
-            best = j
-            break
-    if best < 0 or best == a:
-        return -1
-    worst = np.inf
-    bad = 0.0
-    base = a * O
-    for o in range(O):
-        v = t[b, s, base + o] + xi * margins[o]  # add_margins_one's sum
-        bad += v * 0.0
-        if v < worst:
-            worst = v
-    if bad != 0.0:
-        return -1
-    value = t[b, s, c]
-    if worst > value:
-        return a
-    if worst < value:
-        return best
-    return min(a, best)
-
-
-@numba.njit(cache=True, inline="always")
 def add_margins_one(mf, a, A, O, xi, margins):
     """Eq. 5's scores of one state for a heuristic that suggests action ``a`` (eq. 6 among
     them): ``mf[a * O + o] += xi * margins[o]``; ``a = -1`` suggests nothing."""

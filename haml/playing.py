@@ -529,7 +529,9 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                    out_term, bar, threads, refreshing):
     """``play``'s loop, one session at a time (``haml/kernels/session.py``): each session
     plays its chunks of ``sizes`` games, and the players of ``refreshing`` (their sides)
-    refresh its heuristic after each one."""
+    refresh its heuristic after each one. With threads, sessions play at the same time:
+    chunk by chunk over all of them when there are several chunks, so that every session
+    is on the heuristics' current arrays before its next chunk."""
     B = len(states)
     handles = [loop.register_solver(k.solver) for k in kernels]
     lock = threading.Lock()  # a heuristic's refresh is called by one thread at a time
@@ -559,6 +561,12 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                     records[side] = kernel.packed(handles[side])
                     changed = True
             return changed
+
+        def renew_run(run):
+            """:func:`renew` for the session of ``run``, and its records for the loop."""
+            b = run["b"]
+            if renew(b, run["mine"], run["records"]):
+                run["args"] = tuple(_session_row(r, b) for r in run["records"])
 
         def start(b):
             """Session ``b``'s state between its chunks: where it stands, its kernels."""
@@ -601,13 +609,11 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
         def after_chunk(run, c):
             """The session's refreshes after chunk ``c`` (if its games clock is now a
             multiple of a refresh_every), and the progress bar."""
-            b = run["b"]
             if refreshing:
                 with lock:
                     for side in refreshing:
-                        players[side]._refresh_session(b)
-                    if renew(b, run["mine"], run["records"]):
-                        run["args"] = tuple(_session_row(r, b) for r in run["records"])
+                        players[side]._refresh_session(run["b"])
+                    renew_run(run)
             if bar is not None:
                 with lock:
                     bar.update(sizes[c])
@@ -640,9 +646,7 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                         for run in runs:
                             after_chunk(run, c)
                         for run in runs:  # every session on the arrays the last left
-                            if renew(run["b"], run["mine"], run["records"]):
-                                run["args"] = tuple(_session_row(r, run["b"])
-                                                    for r in run["records"])
+                            renew_run(run)
                     for run in runs:
                         positions[run["b"]] = run["position"]
         # a session that is done draws nothing more, as in lock-step

@@ -742,13 +742,11 @@ class MinimaxLearner:
         alpha = _NO_ALPHA if rate != 2 else self._rates(tr.states, tr.actions,
                                                           tr.other_actions, tr.active)
         code, tol, pivots, warm = self._kernel_solver
-        # the warm start's hints: each session's last strategy of its state
-        hints = k.gather_rows(self.table, *self._shape, tr.states) if warm else None
         m, failed, n_failed = k.observe_fused(
             self.table, *self._shape, self.steps, self._role, tr.states, tr.actions,
             tr.other_actions, tr.rewards, tr.next_states, tr.terminal, self.discount,
-            rate, r0, r1, alpha, tr.active, code, tol, pivots, hints, self.games,
-            tr.truncated)
+            rate, r0, r1, alpha, tr.active, code, tol, pivots, k.WARM if warm else None,
+            self.games, tr.truncated)
         if n_failed:  # the solver object resolves (or raises on) what failed
             rows = np.flatnonzero(failed)
             value, strategy = self._solve(tr.states[rows], m[rows])

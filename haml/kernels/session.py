@@ -43,6 +43,7 @@ from haml.kernels.schedules import compiled_log, schedule_value
 from haml.kernels.simplex import simplex_work
 from haml.kernels.stepping import step_one
 from haml.kernels.tables import (
+    WARM,
     add_margins_one,
     count_successor_one,
     learning_rate_one,
@@ -62,7 +63,6 @@ _EMPTY_I1 = np.zeros(0, np.int64)
 _EMPTY_F3 = np.zeros((0, 0, 0))
 _EMPTY_I4 = np.zeros((0, 0, 0, 0), np.int64)
 _EMPTY_I5 = np.zeros((0, 0, 0, 0, 0), np.int32)
-_WARM = np.zeros(0)  # PlayerKernel.warm
 
 
 class PlayerSettings(NamedTuple):
@@ -182,7 +182,7 @@ class PlayerKernel:
         solve from scratch) or an empty array (each update's solve from the state's last
         strategy, ``Simplex(warm_start=True)``). It is an argument of its own, not a
         setting, so that numba compiles the warm start only into the loops that use it."""
-        return _WARM if self.warm_start else None
+        return WARM if self.warm_start else None
 
     @property
     def draws(self) -> int:

@@ -399,6 +399,10 @@ def count_games(games, terminal, truncated, active):
 # both paths agree). Solver codes: 0 MaxMin, 1 Simplex, 2 by mover (MaxMin where one
 # player moves, Simplex where both do: ``kinds`` gives each row's, 0 or 1).
 MAXMIN, SIMPLEX, BY_MOVER = 0, 1, 2
+#: the warm-start marker of ``observe_fused`` and ``run_session`` (``PlayerKernel.warm``):
+#: an array where eq. 2 re-solves an updated state from its last strategy, None where not
+#: (an argument whose type decides, so that numba compiles the warm start only where used)
+WARM = np.zeros(0)
 
 
 @numba.njit(cache=True)
@@ -470,10 +474,10 @@ def act_fused(t, A, O, states, use_cached, policy, margins, xi, solver, tol, max
 
 @numba.njit(cache=True)
 def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, rate, r0, r1,
-                  alpha, mask, solver, tol, max_pivots, hints, games, truncated):
+                  alpha, mask, solver, tol, max_pivots, warm, games, truncated):
     """Table 1 in one call: update Q, re-solve the updated states (eq. 2 warm-started from
-    ``hints (B, A)``, each state's last strategy, unless None), store V and pi, count the
-    steps and the finished games.
+    each state's strategy before the update unless ``warm`` is None: :data:`WARM`), store
+    V and pi, count the steps and the finished games.
 
     The learning rate is ``r0`` (``rate == 0``, constant), ``r0 * r1**steps`` (``rate ==
     1``, exponential decay on the session's steps) or ``alpha (B,)`` (``rate == 2``).
@@ -496,12 +500,16 @@ def observe_fused(t, A, O, steps, role, s, a, o, r, s2, terminal, gamma, rate, r
         b = rows[j]
         sub[j] = m[b]
         kinds[j] = 1 if role[s[b]] == 2 else 0
-    if hints is None:
+    if warm is None:  # (numba prunes the branch the argument's type rules out)
         value, strategy, sub_failed, n_failed = solve_batch(sub, solver, tol, max_pivots,
                                                             kinds, None)
-    else:
+    else:  # each state's strategy before this update, still stored
+        hints = np.empty((rows.shape[0], A))
+        for j in range(rows.shape[0]):
+            for i in range(A):
+                hints[j, i] = t[rows[j], s[rows[j]], c + 1 + i]
         value, strategy, sub_failed, n_failed = solve_batch(sub, solver, tol, max_pivots,
-                                                            kinds, hints[rows])
+                                                            kinds, hints)
     failed = np.zeros(n, np.bool_)
     for j in range(rows.shape[0]):
         b = rows[j]

@@ -175,7 +175,7 @@ def _step_distance(codes, distance, i):
     return _NO_PATH
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _new_steps(counts, known, new, start, end, n_new):
     """Append to ``new[:n_new]`` the steps of ``start:end`` observed (``counts > 0``) but
     not yet ``known``; returns the new length, or -1 if a known step's count is 0 (set by
@@ -191,45 +191,52 @@ def _new_steps(counts, known, new, start, end, n_new):
 
 
 @numba.njit(cache=True, inline="always")
-def _lower(s, d, distance, queued, queue, tail, marked, dirty, n_dirty):
-    """A step of length ``d`` from state ``s`` seen: ``s`` lowered to ``d`` (and queued,
-    once, to spread it to its predecessors) if that is shorter; if the step is among
-    ``s``'s shortest now, ``s`` is marked for its action to be recomputed (not otherwise).
-    Returns the queue's new tail and the number of marked states."""
-    if d < distance[s]:
-        distance[s] = d
-        if not queued[s]:
-            queued[s] = True
-            queue[tail % queue.shape[0]] = s
-            tail += 1
-    if d == distance[s] and d < _NO_PATH and not marked[s]:
-        marked[s] = True
-        dirty[n_dirty] = s
-        n_dirty += 1
-    return tail, n_dirty
+def _offer(s, d, i, distance, best, marked, dirty, n_dirty):
+    """Step ``i`` offers state ``s`` a path of length ``d``: taken if it is shorter than
+    ``s``'s, or as short and an earlier step (the rule's tie-break). Returns whether it
+    shortened ``s``, and the new number of marked states (``s`` marked, once, for its
+    action to be recomputed, whenever its best step changes)."""
+    shorter = d < distance[s]
+    if d < _NO_PATH and (shorter or (d == distance[s] and i < best[s])):
+        best[s] = i
+        if shorter:
+            distance[s] = d
+        if not marked[s]:
+            marked[s] = True
+            dirty[n_dirty] = s
+            n_dirty += 1
+        return shorter, n_dirty
+    return False, n_dirty
 
 
-@numba.njit(cache=True)
-def _update_session(counts, codes, role, A, known, distance, head, link, policy, margins,
-                    m0, stale, new, queue, queued, dirty, marked):
+@numba.njit(cache=True, _nrt=False)
+def _update_session(counts, codes, origin, action, role, known, distance, best, head,
+                    link, policy, margins, m0, stale, new, seed_d, order, hist, queue, queue_d, dirty,
+                    marked):
     """One session's refresh, incremental: the same ``policy (S,)`` (and its eq. 6
     ``margins (S, O)`` from ``m0 (S, A, O)``) as :func:`_session_policy` on ``counts``
     (flat ``(n,)``), from what the previous refresh left.
 
-    Edges are only ever added to the model (counts grow), so distances only shrink: the
-    steps observed since the last refresh (``known (n,)`` says which ones it had) lower
-    the distances of their states, and the decrease spreads backwards through each
-    state's list of observed predecessor steps (``head (S,)``, ``link (n,)``: a linked
-    list of flat step ids per next state) until nothing improves. Only the states whose
-    steps or successors' distances changed get their action recomputed, by the same rule
-    (the first shortest observed step, ties: the lowest ``a``, then ``o``, then ``k``).
+    Each state keeps its distance and its best step (``best (S,)``, a flat step id: the
+    first of its shortest observed steps, whose action is the policy's), and each next
+    state the list of its observed predecessor steps (``head (S,)``, ``link (n,)``: a
+    linked list of flat step ids). Steps are only ever added to the model (counts grow),
+    so distances only shrink. The steps observed since the last refresh (``known (n,)``
+    says which ones it had) join the lists and each offers its state a path: 1 if it
+    rewards, else one more than its next state's distance. The states they shorten seed
+    a breadth-first search backwards, in increasing order of distance (the seeds sorted
+    by counting, merged with the search's queue, seeds first on a tie): as in Dijkstra's
+    algorithm with unit costs, each state spreads its distance once, at its new value,
+    and only the states that get shorter are visited. Every step whose path changed
+    length is offered again on the way, so each state's best step is right at the end,
+    and only the states whose best step changed get their action and margins rewritten.
+
     ``stale`` (or an edge that disappeared: counts set by hand) rebuilds everything from
-    ``counts``. Work arrays: ``new (n,)``, ``queue``, ``queued``, ``dirty``, ``marked``
-    ``(S,)``. Returns False (the caller clears the session's stale flag)."""
+    ``counts``: all steps new, the rewarding ones the seeds. Work arrays: ``new``,
+    ``seed_d``, ``order (n,)``, ``hist (S + 2,)``, ``queue``, ``queue_d``, ``dirty``,
+    ``marked (S,)``. Returns False (the caller clears the session's stale flag)."""
     S = distance.shape[0]
     n = counts.shape[0]
-    per_state = n // S
-    per_action = per_state // A
     O = margins.shape[1]
     full = stale
     n_new = 0
@@ -248,19 +255,24 @@ def _update_session(counts, codes, role, A, known, distance, head, link, policy,
         if n_new >= 0:
             n_new = _new_steps(counts, known, new, top, n, n_new)
         full = n_new < 0
+    n_dirty = 0
     if full:
         n_new = 0
-        for i in range(n):
+        for i in range(n):  # (written every time, kept when observed: no branch)
             known[i] = False
-            if counts[i] > 0:
-                new[n_new] = i
-                n_new += 1
+            new[n_new] = i
+            n_new += counts[i] > 0
         for s in range(S):
             distance[s] = _NO_PATH
+            best[s] = -1
             head[s] = -1
-    # the new steps: into the model and the predecessor lists, their states lowered
-    n_dirty = 0
-    tail = 0
+            marked[s] = True  # every state's action anew
+            dirty[s] = s
+        n_dirty = S
+    # the new steps into the model and the predecessor lists, and their offers; the
+    # states they shorten are the seeds (state, distance)
+    n_seeds = 0
+    longest = 0
     for j in range(n_new):
         i = new[j]
         known[i] = True
@@ -268,56 +280,87 @@ def _update_session(counts, codes, role, A, known, distance, head, link, policy,
         if t >= 0:
             link[i] = head[t]
             head[t] = i
-        tail, n_dirty = _lower(i // per_state, _step_distance(codes, distance, i), distance,
-                               queued, queue, tail, marked, dirty, n_dirty)
-    # a lower distance spreads to the predecessors (label correcting: a state may be
-    # lowered more than once, each time it is queued again; it ends at the shortest)
-    head_ = 0
-    while head_ < tail:
-        t = queue[head_ % S]
-        head_ += 1
-        queued[t] = False
+        s = origin[i]
+        d = _step_distance(codes, distance, i)
+        shorter, n_dirty = _offer(s, d, i, distance, best, marked, dirty, n_dirty)
+        if shorter:
+            new[n_seeds] = s  # (n_seeds <= j: step j was read)
+            seed_d[n_seeds] = d
+            n_seeds += 1
+            longest = max(longest, d)
+    # the seeds in increasing order of distance (a counting sort)
+    for d in range(longest + 2):
+        hist[d] = 0
+    for j in range(n_seeds):
+        hist[seed_d[j] + 1] += 1
+    for d in range(longest + 1):
+        hist[d + 1] += hist[d]
+    for j in range(n_seeds):
+        order[hist[seed_d[j]]] = j
+        hist[seed_d[j]] += 1
+    # the search: the next state to spread is the nearest of the next seed and the
+    # queue's head (the queue's distances never decrease: each is one more than that of
+    # the state spread when it was queued); an entry whose state has been shortened
+    # since is passed over (its shorter entry spreads it)
+    k = 0
+    q_head = 0
+    q_tail = 0
+    while k < n_seeds or q_head < q_tail:
+        if k < n_seeds and (q_head == q_tail or seed_d[order[k]] <= queue_d[q_head]):
+            t, d = new[order[k]], seed_d[order[k]]
+            k += 1
+        else:
+            t, d = queue[q_head], queue_d[q_head]
+            q_head += 1
+        if d > distance[t]:
+            continue
         e = head[t]
-        while e >= 0:
-            tail, n_dirty = _lower(e // per_state, distance[t] + 1, distance, queued, queue,
-                                   tail, marked, dirty, n_dirty)
+        while e >= 0:  # the observed steps into t offer their states d + 1
+            p = origin[e]
+            shorter, n_dirty = _offer(p, d + 1, e, distance, best, marked, dirty, n_dirty)
+            if shorter:  # (each state is queued once at most: its distance is final)
+                queue[q_tail] = p
+                queue_d[q_tail] = d + 1
+                q_tail += 1
             e = link[e]
-    if full:  # every state's action anew
-        for s in range(S):
-            if not marked[s]:
-                marked[s] = True
-                dirty[n_dirty] = s
-                n_dirty += 1
+    # the action of each state whose best step changed, and its margins
     for j in range(n_dirty):
         s = dirty[j]
         marked[s] = False
-        a_best = -1
-        if role[s] != SECOND and distance[s] < _NO_PATH:
-            best = _NO_PATH
-            for i in range(s * per_state, (s + 1) * per_state):
-                if known[i]:
-                    d = _step_distance(codes, distance, i)
-                    if d < best:
-                        best = d
-                        a_best = (i - s * per_state) // per_action
-        policy[s] = a_best
+        a = -1
+        if role[s] != SECOND and best[s] >= 0:
+            a = action[best[s]]
+        policy[s] = a
         for o in range(O):
-            margins[s, o] = m0[s, a_best, o] if a_best >= 0 else 0.0
+            margins[s, o] = m0[s, a, o] if a >= 0 else 0.0
     return False
 
 
-@numba.njit(cache=True)
-def _refresh(sessions, counts, codes, role, m0, policy, margins, known, distance, head,
-             link, stale, work):
-    """:func:`_update_session` for each of ``sessions``."""
-    A = counts.shape[2]
-    new, queue, queued, dirty, marked = work
+@numba.njit(cache=True, _nrt=False)
+def _refresh(sessions, counts, steps, role, m0, policy, margins, known, distance, best,
+             head, link, stale, work):
+    """:func:`_update_session` for each of ``sessions``; ``steps`` is
+    :func:`_step_arrays`'."""
+    codes, origin, action = steps
+    new, seed_d, order, hist, queue, queue_d, dirty, marked = work
     for j in range(sessions.shape[0]):
         b = sessions[j]
-        stale[b] = _update_session(counts[b].reshape(-1), codes.reshape(-1), role, A,
-                                   known[b], distance[b], head[b], link[b], policy[b],
-                                   margins[b], m0[b], stale[b], new, queue, queued, dirty,
-                                   marked)
+        stale[b] = _update_session(counts[b].reshape(-1), codes, origin, action, role,
+                                   known[b], distance[b], best[b], head[b], link[b],
+                                   policy[b], margins[b], m0[b], stale[b], new, seed_d,
+                                   order, hist, queue, queue_d, dirty, marked)
+
+
+def _step_arrays(view: TabularGame) -> tuple:
+    """What the refresh reads of each flat step ``i`` of ``(S, A, O, K)``, int32 ``(n,)``
+    each: its code (:func:`_step_codes`), its state and its action (``i // (A O K)`` and
+    the next digit: looked up, as a 64-bit division by a number known only at run time
+    took about 40 ns, most of the refresh's time)."""
+    S, A, O, K = view.next_state.shape
+    ids = np.arange(view.next_state.size)
+    codes = _step_codes(view.next_state, view.reward, view.terminal).reshape(-1)
+    return (codes, (ids // (A * O * K)).astype(np.int32),
+            (ids // (O * K) % A).astype(np.int32))
 
 
 def shortest_path_policy(counts, game: TabularGame, player: int = 0) -> np.ndarray:
@@ -370,7 +413,7 @@ class ExplorationHeuristic:
     eta: float = attrs.field(default=1.0, validator=check_eta)
     _view: TabularGame = attrs.field(init=False, repr=False)
     _role: np.ndarray = attrs.field(init=False, repr=False)
-    _codes: np.ndarray = attrs.field(init=False, repr=False)
+    _steps: tuple = attrs.field(init=False, repr=False)
     _counts: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     _policy: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
     _margins: np.ndarray | None = attrs.field(init=False, default=None, repr=False)
@@ -386,7 +429,7 @@ class ExplorationHeuristic:
         self._view = self.game.as_seen_by(self.player)
         self._role = np.ascontiguousarray(self._view.mover, np.int64)
         v = self._view
-        self._codes = _step_codes(v.next_state, v.reward, v.terminal)
+        self._steps = _step_arrays(v)
 
     @classmethod
     def for_game(cls, game: TabularGame, player: int = 0, refresh_every: int = 100,
@@ -417,10 +460,12 @@ class ExplorationHeuristic:
         n = self._view.next_state.size
         ids = np.int32 if n < 2 ** 31 else np.int64
         self._model = (np.zeros((B, n), np.bool_), np.full((B, S), _NO_PATH, np.int64),
-                       np.full((B, S), -1, ids), np.full((B, n), -1, ids),
+                       np.full((B, S), -1, ids), np.full((B, S), -1, ids),
+                       np.full((B, n), -1, ids),
                        np.ones(B, np.bool_))
-        self._work = (np.empty(n, ids), np.empty(S, np.int64), np.zeros(S, np.bool_),
-                      np.empty(S, np.int64), np.zeros(S, np.bool_))
+        self._work = (np.empty(n, ids), np.empty(n, np.int64), np.empty(n, ids),
+                      np.empty(S + 2, np.int64), np.empty(S, np.int64),
+                      np.empty(S, np.int64), np.empty(S, np.int64), np.zeros(S, np.bool_))
 
     def observe(self, transition) -> None:
         """Count the successor of each active session's transition (nothing else)."""
@@ -445,7 +490,7 @@ class ExplorationHeuristic:
         if sessions.ndim != 1 or (sessions.size and (sessions.min() < 0
                                                      or sessions.max() >= B)):
             raise ValueError(f"sessions must be ids in [0, {B}), got {sessions!r}")
-        _refresh(sessions, self._counts, self._codes, self._role, self._m0, self._policy,
+        _refresh(sessions, self._counts, self._steps, self._role, self._m0, self._policy,
                  self._margins, *self._model, self._work)
 
     def sparse_form(self):

@@ -29,6 +29,7 @@ __all__ = [
     "check_sparse_form",
     "check_transition",
     "count_successors",
+    "refresh_signature",
 ]
 
 
@@ -150,6 +151,28 @@ class LearningHeuristic(Heuristic, Protocol):
 #   slot of the learner's view of the game with ``next_state[s, a, o, k] == s2``
 #   (:func:`count_successors`). The session loop then counts in place instead of calling
 #   ``observe``; a heuristic that observes without it runs in lock-step.
+# - ``compiled_refresh(workers) -> (refresh, data)``: its ``refresh`` compiled, for the
+#   session loop to call itself at those game boundaries, ``refresh(b, worker, data) ->
+#   0`` for session ``b`` (the thread's slot ``worker`` in ``[0, workers)``, for any
+#   scratch space it keeps per thread), in place of ``refresh([b], q)`` between chunks
+#   (no Python between a session's games). ``refresh`` is a ``numba.cfunc`` of
+#   signature :func:`refresh_signature` ``(data)`` (cached: ``cache=True``), ``data`` a
+#   tuple of arrays it reads and writes, including the sparse form's (written in place:
+#   the loop reads those very arrays). A non-zero status stops play with an error. It is
+#   not used when a subclass overrides ``refresh`` (the loop would bypass it).
+
+def refresh_signature(data: tuple):
+    """The numba signature of a compiled refresh over ``data`` (a tuple of arrays):
+    ``int64(int64 session, int64 worker, typeof(data))``. Build the hook with
+    ``numba.cfunc(refresh_signature(data), cache=True)``; a cfunc's signature is a numba
+    type, so the session loop compiles (and caches) once per type of data."""
+    import numba
+    from numba import types
+
+    if not isinstance(data, tuple):
+        raise TypeError(f"data must be a tuple of arrays, got {type(data).__name__}")
+    return types.int64(types.int64, types.int64, numba.typeof(data))
+
 
 def check_sparse_form(policy, margins, heuristic, n_states: int, n_actions: tuple,
                       n_sessions: int | None) -> None:

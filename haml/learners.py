@@ -37,6 +37,7 @@ import math
 from collections.abc import Mapping
 
 import attrs
+import numba
 import numpy as np
 
 from haml.exploration import EpsilonGreedy, Exploration, Greedy
@@ -49,6 +50,7 @@ from haml.heuristic import (
     add_session_policy_margins,
     check_sparse_form,
     check_transition,
+    refresh_signature,
 )
 from haml.kernels import tables as k
 from haml.kernels.sampling import epsilon_greedy_batch
@@ -447,8 +449,69 @@ class MinimaxLearner:
             margins=np.ascontiguousarray(margins, np.float64), heuristic=use_heuristic,
             epsilon=compiled_form(eps), xi=compiled_form(self.xi), solver_code=code,
             tol=tol, max_pivots=pivots, warm_start=warm, discount=float(self.discount),
-            rate=self._rate_code,
+            rate=self._rate_code, refresh_every=self._refresh_every or 0,
             solver=self._fallback_solver(), **self._counted(n_sessions))
+
+    def _compiled_refresh(self, workers: int):
+        """The heuristic's compiled refresh for the session loop, ``(refresh, data)``
+        checked, or None (not :meth:`_refreshes_inside`): then the loop plays chunks of
+        ``refresh_every`` games and :meth:`_refresh_session` refreshes between them (why:
+        :meth:`_refresh_note`).
+
+        ``compiled_refresh(workers)`` (haml/heuristic.py) is the heuristic's own compiled
+        ``refresh``; it is not used when a subclass overrides ``refresh`` below the class
+        that compiled it, which would be bypassed."""
+        if not self._refreshes_inside():
+            return None
+        h = self.heuristic
+        out = h.compiled_refresh(workers)
+        name = type(h).__name__
+        if not (isinstance(out, tuple) and len(out) == 2):
+            raise TypeError(f"heuristic {name}.compiled_refresh() must return (refresh, "
+                            f"data), got {out!r}")
+        refresh, data = out
+        signature = getattr(refresh, "_sig", None)  # a numba.cfunc's signature
+        if not (isinstance(refresh, numba.core.ccallback.CFunc) and isinstance(data, tuple)
+                and signature == refresh_signature(data)):
+            raise TypeError(f"heuristic {name}.compiled_refresh() must give a numba.cfunc "
+                            f"of signature haml.heuristic.refresh_signature(data) and its "
+                            f"data (a tuple of arrays), got {refresh!r} of signature "
+                            f"{signature} for data of type "
+                            f"{numba.typeof(data) if isinstance(data, tuple) else type(data)}")
+        return refresh, data
+
+    def _refreshes_inside(self) -> bool:
+        """Whether the session loop calls the heuristic's compiled refresh itself: it has
+        ``compiled_refresh``, and no subclass overrides ``refresh`` below it."""
+        return (self._refresh_every is not None and self._refresh_override() is None
+                and getattr(self.heuristic, "compiled_refresh", None) is not None)
+
+    def _refresh_override(self) -> str | None:
+        """The class that overrides ``refresh`` below the one that defines
+        ``compiled_refresh`` (its name), or None."""
+        h = self.heuristic
+        mro = type(h).__mro__
+        owner = next((c for c in mro if "compiled_refresh" in vars(c)), None)
+        if owner is None:
+            return None
+        below = mro[:mro.index(owner)]
+        return next((c.__name__ for c in below if "refresh" in vars(c)), None)
+
+    def _refresh_note(self) -> str | None:
+        """Where the session loop refreshes this learner's heuristic, and why not inside
+        the loop when it does not (None: no refreshing heuristic)."""
+        if self._refresh_every is None:
+            return None
+        h = self.heuristic
+        name, K = type(h).__name__, self._refresh_every
+        if self._refreshes_inside():
+            return (f"heuristic {name} refreshes every {K} games inside the loop (its "
+                    f"compiled_refresh)")
+        override = self._refresh_override()
+        why = (f"{override} overrides refresh, which its compiled_refresh would bypass"
+               if override else "it has no compiled_refresh")
+        return (f"heuristic {name} refreshes every {K} games between chunks of play, in "
+                f"Python: {why}")
 
     def _refresh_session(self, b: int) -> None:
         """:meth:`_refresh_heuristic` for session ``b`` alone, whose game has just ended
@@ -533,7 +596,7 @@ class MinimaxLearner:
             out.append(f"heuristic {name} learns but has no refresh_every: its sparse form "
                        f"could change at any step")
         if self._refresh_every and self.games is not None and self.games.size and np.any(
-                self.games != self.games[0]):
+                self.games != self.games[0]) and not self._refreshes_inside():
             out.append(f"heuristic {name} refreshes every {self._refresh_every} games, and "
                        f"the sessions' games clocks differ ({self.games.min()} to "
                        f"{self.games.max()}): the session loop refreshes between chunks of "

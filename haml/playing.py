@@ -510,8 +510,16 @@ def _play_chunks(game, players, kernels, n_games, streams, states, out_ret, out_
     over all sessions, each chunk found them evicted by the other sessions' (about a
     third of the loop's time at 30 sessions, ``benchmarks/learned_heuristics.py``).
     """
-    refreshing = [side for side, p in enumerate(players)
-                  if getattr(p, "_refresh_every", None)]
+    # a heuristic with a compiled refresh refreshes inside the loop; any other, between
+    # the chunks, in Python
+    workers = min(threads, len(states))
+    hooks = [None, None]
+    refreshing = []
+    for side, p in enumerate(players):
+        if getattr(p, "_refresh_every", None):
+            hooks[side] = p._compiled_refresh(workers)
+            if hooks[side] is None:
+                refreshing.append(side)
     sizes = []
     done = 0
     while done < n_games:
@@ -522,17 +530,22 @@ def _play_chunks(game, players, kernels, n_games, streams, states, out_ret, out_
         sizes.append(size)
         done += size
     _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_len,
-                   out_term, bar, threads, refreshing)
+                   out_term, bar, threads, refreshing, hooks)
 
 
 def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_len,
-                   out_term, bar, threads, refreshing):
+                   out_term, bar, threads, refreshing, hooks):
     """``play``'s loop, one session at a time (``haml/kernels/session.py``): each session
     plays its chunks of ``sizes`` games, and the players of ``refreshing`` (their sides)
-    refresh its heuristic after each one. With threads, sessions play at the same time:
-    chunk by chunk over all of them when there are several chunks, so that every session
-    is on the heuristics' current arrays before its next chunk."""
+    refresh its heuristic after each one; ``hooks`` has each side's compiled refresh
+    ``(refresh, data)`` (or None), which the loop calls itself. With threads, sessions
+    play at the same time: chunk by chunk over all of them when there are several chunks,
+    so that every session is on the heuristics' current arrays before its next chunk; a
+    compiled refresh gets the slot of the thread that runs it (``worker``)."""
     B = len(states)
+    refresh_args = tuple(x for hook in hooks for x in (hook or (None, None)))
+    workers = min(threads, B)
+    slots: dict[int, int] = {}
     handles = [loop.register_solver(k.solver) for k in kernels]
     lock = threading.Lock()  # a heuristic's refresh is called by one thread at a time
     try:
@@ -581,6 +594,15 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                     # reused: a session's chunks run in turn
                     "work": (mine[0].scratch(), mine[1].scratch())}
 
+        def worker_slot():
+            """The calling thread's slot, in ``[0, workers)``: the compiled refreshes keep
+            their work arrays per slot (and check no bounds)."""
+            with lock:
+                slot = slots.setdefault(threading.get_ident(), len(slots))
+            if slot >= workers:
+                raise RuntimeError(f"haml.play: thread slot {slot} of {workers}")
+            return slot
+
         def play_chunk(run, c):
             """Chunk ``c`` of the session of ``run``: ``sizes[c]`` games, one call."""
             b, size, mine = run["b"], sizes[c], run["mine"]
@@ -594,10 +616,15 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                 s = initial_state[inverse_cdf(initial_cdf, buf[position])]
                 position += 1
             ret, length, term = scratch.get(size, (out_ret, out_len, out_term))
-            n, position = loop.run_session(
+            n, position, failed, status = loop.run_session(
                 b, int(s), streams.generators[b], buf, position, draws, arrays,
                 horizon, size, ret, length, term, *run["args"], *run["work"],
-                mine[0].warm, mine[1].warm)
+                mine[0].warm, mine[1].warm, *refresh_args, worker_slot())
+            if failed:
+                h = players[failed - 1].heuristic
+                raise RuntimeError(f"heuristic {type(h).__name__}'s compiled refresh "
+                                   f"returned status {status} for session {b} (0 is done); "
+                                   f"play stopped there, so reset the players")
             n_steps[b] += n
             done = run["done"]
             if scratch:

@@ -46,29 +46,36 @@ from __future__ import annotations
 import attrs
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 from haml.game import SECOND, TabularGame
-from haml.heuristic import count_successors
-from haml.heuristics.policy import check_eta, eq6_margin, values_from_margins
+from haml.heuristic import count_successors, refresh_signature
+from haml.heuristics.policy import check_eta, values_from_margins
 from haml.kernels.tables import COUNT_MAX
 from haml.validation import check_int
 
 __all__ = ["ExplorationHeuristic", "shortest_path_policy"]
 
 _NO_PATH = np.iinfo(np.int64).max // 4
-_BLOCK = 64
 
 
 @numba.njit(cache=True)
 def _eq6_all_actions(q, eta):
-    """Eq. 6's margin for every action: ``max_i Q(s, i, o) - Q(s, a, o) + eta``, (B, S, A, O)."""
+    """Eq. 6's margin for every action: ``max_i Q(s, i, o) - Q(s, a, o) + eta``, (B, S, A, O)
+    (:func:`~haml.heuristics.policy.eq6_margin`'s sums, each maximum found once)."""
     B, S, A, O = q.shape
     out = np.empty((B, S, A, O))
     for b in range(B):
         for s in range(S):
-            for a in range(A):
-                for o in range(O):
-                    out[b, s, a, o] = eq6_margin(q, b, s, a, o, eta)
+            for o in range(O):
+                best = q[b, s, 0, o]
+                for i in range(1, A):
+                    if q[b, s, i, o] > best:
+                        best = q[b, s, i, o]
+                for a in range(A):
+                    out[b, s, a, o] = best - q[b, s, a, o] + eta
     return out
 
 
@@ -175,19 +182,16 @@ def _step_distance(codes, distance, i):
     return _NO_PATH
 
 
-@numba.njit(cache=True, _nrt=False)
-def _new_steps(counts, known, new, start, end, n_new):
-    """Append to ``new[:n_new]`` the steps of ``start:end`` observed (``counts > 0``) but
-    not yet ``known``; returns the new length, or -1 if a known step's count is 0 (set by
-    hand: only a rebuild knows the model then)."""
-    for i in range(start, end):
-        seen = counts[i] > 0
-        if seen != known[i]:
-            if not seen:
-                return -1
-            new[n_new] = i
-            n_new += 1
-    return n_new
+@intrinsic
+def _trailing_zeros(typingctx, x):
+    """The number of trailing zero bits of the unsigned integer ``x`` (not 0)."""
+    if not isinstance(x, types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.cttz(args[0], ir.Constant(ir.IntType(1), 0))
+
+    return x(x), codegen
 
 
 @numba.njit(cache=True, inline="always")
@@ -221,9 +225,10 @@ def _update_session(counts, codes, origin, action, role, known, distance, best, 
     first of its shortest observed steps, whose action is the policy's), and each next
     state the list of its observed predecessor steps (``head (S,)``, ``link (n,)``: a
     linked list of flat step ids). Steps are only ever added to the model (counts grow),
-    so distances only shrink. The steps observed since the last refresh (``known (n,)``
-    says which ones it had) join the lists and each offers its state a path: 1 if it
-    rewards, else one more than its next state's distance. The states they shorten seed
+    so distances only shrink. The steps observed since the last refresh (``known``, one bit
+    per step, ``(ceil(n / 64),)`` words, says which ones it had) join the lists and each
+    offers its state a path: 1 if it rewards, else one more than its next state's
+    distance. The states they shorten seed
     a breadth-first search backwards, in increasing order of distance (the seeds sorted
     by counting, merged with the search's queue, seeds first on a tie): as in Dijkstra's
     algorithm with unit costs, each state spreads its distance once, at its new value,
@@ -241,27 +246,39 @@ def _update_session(counts, codes, origin, action, role, known, distance, best, 
     full = stale
     n_new = 0
     if not full:
-        # by blocks of a fixed length, first counted without a branch (which the compiler
-        # vectorises: 4 times faster), then read one by one where a step is new
-        top = n - n % _BLOCK
-        for start in range(0, top, _BLOCK):
-            changed = 0
-            for i in range(start, start + _BLOCK):
-                changed += (counts[i] > 0) != known[i]
-            if changed:
-                n_new = _new_steps(counts, known, new, start, start + _BLOCK, n_new)
-                if n_new < 0:
+        # by words of 64 steps: the observed ones as the bits of a word, without a branch
+        # (which the compiler vectorises), against the known ones; only the bits that
+        # differ are read
+        for w in range(known.shape[0]):
+            start = w * 64
+            width = min(64, n - start)
+            mask = np.uint64(0)
+            if width == 64:
+                for k in range(64):
+                    mask |= np.uint64(counts[start + k] > 0) << np.uint64(k)
+            else:
+                for k in range(width):
+                    mask |= np.uint64(counts[start + k] > 0) << np.uint64(k)
+            mask ^= known[w]
+            while mask:
+                i = start + np.int64(_trailing_zeros(mask))
+                if counts[i] <= 0:  # known, but its count is 0 now: rebuild
+                    n_new = -1
                     break
-        if n_new >= 0:
-            n_new = _new_steps(counts, known, new, top, n, n_new)
+                new[n_new] = i
+                n_new += 1
+                mask &= mask - np.uint64(1)
+            if n_new < 0:
+                break
         full = n_new < 0
     n_dirty = 0
     if full:
         n_new = 0
         for i in range(n):  # (written every time, kept when observed: no branch)
-            known[i] = False
             new[n_new] = i
             n_new += counts[i] > 0
+        for w in range(known.shape[0]):
+            known[w] = 0
         for s in range(S):
             distance[s] = _NO_PATH
             best[s] = -1
@@ -275,7 +292,7 @@ def _update_session(counts, codes, origin, action, role, known, distance, best, 
     longest = 0
     for j in range(n_new):
         i = new[j]
-        known[i] = True
+        known[i >> 6] |= np.uint64(1) << np.uint64(i & 63)
         t = codes[i]
         if t >= 0:
             link[i] = head[t]
@@ -337,18 +354,42 @@ def _update_session(counts, codes, origin, action, role, known, distance, best, 
 
 
 @numba.njit(cache=True, _nrt=False)
-def _refresh(sessions, counts, steps, role, m0, policy, margins, known, distance, best,
-             head, link, stale, work):
-    """:func:`_update_session` for each of ``sessions``; ``steps`` is
-    :func:`_step_arrays`'."""
-    codes, origin, action = steps
-    new, seed_d, order, hist, queue, queue_d, dirty, marked = work
+def _refresh_one(b, worker, data):
+    """:func:`_update_session` for session ``b`` with the work arrays of ``worker``;
+    ``data`` is :meth:`ExplorationHeuristic._data`'s tuple."""
+    (counts, codes, origin, action, role, m0, policy, margins, known, distance, best, head,
+     link, stale, new, seed_d, order, hist, queue, queue_d, dirty, marked) = data
+    stale[b] = _update_session(counts[b].reshape(-1), codes, origin, action, role, known[b],
+                               distance[b], best[b], head[b], link[b], policy[b],
+                               margins[b], m0[b], stale[b], new[worker], seed_d[worker],
+                               order[worker], hist[worker], queue[worker], queue_d[worker],
+                               dirty[worker], marked[worker])
+    return 0
+
+
+@numba.njit(cache=True, _nrt=False)
+def _refresh(sessions, data):
+    """:func:`_refresh_one` for each of ``sessions``, with the first worker's arrays."""
     for j in range(sessions.shape[0]):
-        b = sessions[j]
-        stale[b] = _update_session(counts[b].reshape(-1), codes, origin, action, role,
-                                   known[b], distance[b], best[b], head[b], link[b],
-                                   policy[b], margins[b], m0[b], stale[b], new, seed_d,
-                                   order, hist, queue, queue_d, dirty, marked)
+        _refresh_one(sessions[j], 0, data)
+
+
+def _hook_body(b, worker, data):  # the session loop's hook: compiled by _refresh_hook
+    return _refresh_one(b, worker, data)
+
+
+_HOOKS: dict = {}
+
+
+def _refresh_hook(data: tuple):
+    """:func:`_refresh_one` as a ``numba.cfunc`` for the session loop (haml/heuristic.py's
+    ``compiled_refresh``), compiled once per type of data (one in practice) and cached."""
+    signature = refresh_signature(data)
+    hook = _HOOKS.get(signature)
+    if hook is None:
+        hook = _HOOKS[signature] = numba.cfunc(signature, cache=True, _nrt=False)(
+            _hook_body)
+    return hook
 
 
 def _step_arrays(view: TabularGame) -> tuple:
@@ -429,6 +470,9 @@ class ExplorationHeuristic:
         self._view = self.game.as_seen_by(self.player)
         self._role = np.ascontiguousarray(self._view.mover, np.int64)
         v = self._view
+        if v.next_state.size >= 2 ** 31:
+            raise ValueError(f"game {self.game.name!r} has {v.next_state.size} steps (s, a, o, "
+                             f"k): the model numbers them with int32, up to 2**31 - 1")
         self._steps = _step_arrays(v)
 
     @classmethod
@@ -458,14 +502,26 @@ class ExplorationHeuristic:
         of each session builds them from its counts."""
         S = self._view.n_states
         n = self._view.next_state.size
-        ids = np.int32 if n < 2 ** 31 else np.int64
-        self._model = (np.zeros((B, n), np.bool_), np.full((B, S), _NO_PATH, np.int64),
-                       np.full((B, S), -1, ids), np.full((B, S), -1, ids),
-                       np.full((B, n), -1, ids),
-                       np.ones(B, np.bool_))
-        self._work = (np.empty(n, ids), np.empty(n, np.int64), np.empty(n, ids),
-                      np.empty(S + 2, np.int64), np.empty(S, np.int64),
-                      np.empty(S, np.int64), np.empty(S, np.int64), np.zeros(S, np.bool_))
+        self._model = (np.zeros((B, (n + 63) // 64), np.uint64),
+                       np.full((B, S), _NO_PATH, np.int64),
+                       np.full((B, S), -1, np.int32), np.full((B, S), -1, np.int32),
+                       np.full((B, n), -1, np.int32), np.ones(B, np.bool_))
+        self._work = self._work_arrays(1)
+
+    def _work_arrays(self, workers: int) -> tuple:
+        """The refresh's work arrays, one row per worker (thread)."""
+        S = self._view.n_states
+        n = self._view.next_state.size
+        W = workers
+        return (np.empty((W, n), np.int32), np.empty((W, n), np.int64),
+                np.empty((W, n), np.int32), np.empty((W, S + 2), np.int64),
+                np.empty((W, S), np.int64), np.empty((W, S), np.int64),
+                np.empty((W, S), np.int64), np.zeros((W, S), np.bool_))
+
+    def _data(self, work: tuple) -> tuple:
+        """The refresh's arrays, as :func:`_refresh_one` reads them."""
+        return (self._counts, *self._steps, self._role, self._m0, self._policy,
+                self._margins, *self._model, *work)
 
     def observe(self, transition) -> None:
         """Count the successor of each active session's transition (nothing else)."""
@@ -490,8 +546,16 @@ class ExplorationHeuristic:
         if sessions.ndim != 1 or (sessions.size and (sessions.min() < 0
                                                      or sessions.max() >= B)):
             raise ValueError(f"sessions must be ids in [0, {B}), got {sessions!r}")
-        _refresh(sessions, self._counts, self._steps, self._role, self._m0, self._policy,
-                 self._margins, *self._model, self._work)
+        _refresh(sessions, self._data(self._work))
+
+    def compiled_refresh(self, workers: int = 1) -> tuple:
+        """``(refresh, data)``: :meth:`refresh` of one session as a ``numba.cfunc`` and its
+        arrays, for the session loop to call at each refresh itself (haml/heuristic.py),
+        with work arrays for ``workers`` threads."""
+        self._check_reset()
+        workers = check_int(workers, "workers", minimum=1)
+        data = self._data(self._work_arrays(workers))
+        return _refresh_hook(data), data
 
     def sparse_form(self):
         """``(policy (B, S), margins (B, S, O))``: fixed until the next refresh."""

@@ -705,11 +705,34 @@ def test_the_planner_explains_a_counting_heuristic_without_refresh():
     plan = explain(game, learner, UniformRandom(5), SessionStreams.from_seed(0, 2))
     assert plan.path == "lock-step"
     assert any("no refresh_every" in r for r in plan.reasons)
-    # and sessions whose games clocks differ cannot be cut into common chunks
-    learner = hammq(game, ExplorationHeuristic.for_game(game, 0, refresh_every=3))
+    # sessions whose games clocks differ cannot be cut into common chunks: a heuristic
+    # refreshed in Python between chunks (here a subclass's own refresh) goes lock-step
+
+    class OwnRefresh(ExplorationHeuristic):
+        def refresh(self, sessions, q=None):
+            super().refresh(sessions, q)
+
+    learner = hammq(game, OwnRefresh.for_game(game, 0, refresh_every=3))
     rng = SessionStreams.from_seed(0, 2)
     learner.reset(2, rng)
     learner.games[1] = 1
     plan = explain(game, learner, UniformRandom(5), rng)
     assert plan.path == "lock-step"
     assert any("games clocks differ" in r for r in plan.reasons)
+    # while one the loop refreshes itself keeps each session's own clock, and plays as
+    # lock-step does
+    runs = []
+    for compiled in (True, False):
+        learner = hammq(game, ExplorationHeuristic.for_game(game, 0, refresh_every=3))
+        rng = SessionStreams.from_seed(0, 2)
+        learner.reset(2, rng)
+        learner.games[1] = 1
+        opponent = UniformRandom(5)
+        opponent.reset(2, rng)
+        plan = explain(game, learner, opponent, rng, compiled=compiled)
+        assert (plan.path == "session loop") is compiled
+        out = play(game, learner, opponent, 8, rng, progress=False, reset_players=False,
+                   compiled=compiled)
+        runs.append((out.returns, learner.table.copy(), learner.heuristic.policy()))
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a, b)

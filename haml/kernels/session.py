@@ -84,6 +84,7 @@ class PlayerSettings(NamedTuple):
     log_r1: float
     xi_form: tuple  # haml.schedules.compiled_form: 5 floats
     eps_form: tuple
+    refresh_every: int  # a heuristic's refresh_every (0: none); the loop refreshes with a hook
 
 
 class PlayerArrays(NamedTuple):
@@ -140,6 +141,8 @@ class PlayerKernel:
     (``successor_counts()``, haml/heuristic.py), which the loop increments after each of
     the learner's updates by :func:`~haml.kernels.tables.count_successor_one` over
     ``own_next_state``, the learner's own view of the game (empty: nothing counted).
+    ``refresh_every``: the learner's heuristic's (0: none), for the loop to call the
+    heuristic's compiled refresh, when it has one, at those game boundaries.
     """
 
     kind: int
@@ -166,6 +169,7 @@ class PlayerKernel:
     observation: np.ndarray = attrs.field(default=_EMPTY_I1, eq=False)
     successors: np.ndarray = attrs.field(default=_EMPTY_I5, eq=False)
     own_next_state: np.ndarray = attrs.field(default=_EMPTY_I4, eq=False)
+    refresh_every: int = 0
 
     def scratch(self) -> tuple:
         """The work arrays :func:`run_session` needs for this player, one set per call
@@ -198,7 +202,7 @@ class PlayerKernel:
             bool(self.per_session), int(self.solver_code), int(self.max_pivots), int(handle),
             bool(self.heuristic), int(self.rate[0]), float(self.tol), float(self.discount),
             float(self.rate[1]), float(compiled_log(float(self.rate[2]))),
-            *(tuple(float(x) for x in form) for form in f))
+            *(tuple(float(x) for x in form) for form in f), int(self.refresh_every))
         arrays = PlayerArrays(
             self.table, self.steps, self.games, self.role,
             # the arrays the loop only reads go in read-only, whatever their owner's flags,
@@ -343,9 +347,18 @@ def _observe(p, table, role, n_steps, b, s, a, o, r, s2, terminal, m3, mf, work,
     store_solution(table, b, s, c, value, strategy)
 
 
+@numba.njit(cache=True, inline="always")
+def _refresh(refresh, data, every, b, worker, games):
+    """A learner's heuristic refreshed in the loop: ``refresh(b, worker, data)`` when the
+    session has just finished a multiple of ``every`` games; its status (0: done)."""
+    if every > 0 and games % every == 0:
+        return refresh(b, worker, data)
+    return 0
+
+
 @numba.njit(cache=True, nogil=True, _nrt=False)
 def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_len,
-                out_term, p1, p2, w1, w2, h1, h2):
+                out_term, p1, p2, w1, w2, h1, h2, r1, rd1, r2, rd2, worker):
     """Play session ``b`` from state ``s`` until it has played ``n_games`` games.
 
     The step is ``play``'s: both players act, the game steps, a learner observes (the
@@ -355,8 +368,14 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
     holds the session's buffered uniforms, read from position ``p``; ``draws[:2]`` are
     the uniforms of each player's act (:attr:`PlayerKernel.draws`); ``w1`` and ``w2``
     each player's work arrays (:meth:`PlayerKernel.scratch`), ``h1`` and ``h2`` their
-    warm starts (:attr:`PlayerKernel.warm`). Returns the steps taken and
-    the position.
+    warm starts (:attr:`PlayerKernel.warm`). ``r1`` and ``r2`` are the learners'
+    heuristics' compiled refreshes (a ``numba.cfunc`` of ``(session, worker, data)``,
+    haml/heuristic.py) with their data ``rd1`` and ``rd2``, or None: called at each game
+    boundary where the learner's games clock reaches a multiple of its
+    ``refresh_every``, where lock-step calls ``refresh`` (right after the transition that
+    ends the game); ``worker`` is the calling thread's slot. Returns the steps taken, the
+    position, and 0 or the side (1, 2) whose refresh returned a non-zero status, with that
+    status (the loop stops there).
 
     Compiled without numba's reference counting (``_nrt=False``): every array it touches
     is its caller's (borrowed for the call) or a view of one, and it allocates nothing.
@@ -381,6 +400,7 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
     acc = 0.0
     g = 0
     n_steps = 0
+    failed, status = 0, 0
     while g < n_games:
         # the step's uniforms in lock-step's order: each act, the step, a new game's state
         p = _start(gen, buf, p, d1)
@@ -428,6 +448,18 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
             g += 1
             acc = 0.0
             t_game = 0
+            # (numba prunes what the argument's type rules out: no refresh, no code)
+            if r1 is not None and learns1:
+                status = _refresh(r1, rd1, q1.refresh_every, b, worker, g1)
+                if status != 0:
+                    failed = 1
+            if r2 is not None and learns2 and failed == 0:
+                status = _refresh(r2, rd2, q2.refresh_every, b, worker, g2)
+                if status != 0:
+                    failed = 2
+            if failed:
+                n_steps += 1
+                break
         # a new game's first state, drawn at every step while games remain (as lock-step)
         if g < n_games:
             p = _start(gen, buf, p, 1)
@@ -442,4 +474,4 @@ def run_session(b, s, gen, buf, p, draws, game, horizon, n_games, out_ret, out_l
     if learns2:
         st2[b] = c2
         ga2[b] = g2
-    return n_steps, p
+    return n_steps, p, failed, status

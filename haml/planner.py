@@ -51,16 +51,19 @@ class Plan:
 
     ``path`` is ``"session loop"`` or ``"lock-step"``; ``reasons`` lists everything that
     keeps play off the session loop (empty when it runs); ``players`` has one
-    :class:`PlayerPlan` per side.
+    :class:`PlayerPlan` per side; ``notes`` says how the session loop runs what it runs
+    (where a learner's heuristic is refreshed, and why not inside the loop).
     """
 
     path: str
     reasons: tuple[str, ...]
     players: tuple[PlayerPlan, PlayerPlan]
+    notes: tuple[str, ...] = ()
 
     def __str__(self) -> str:
         lines = [f"haml.play: {self.path}"]
         lines += [f"  - {r}" for r in self.reasons]
+        lines += [f"  * {n}" for n in self.notes]
         for side, p in zip(("first", "second"), self.players, strict=True):
             lines.append(f"  {side} player {p.name}: act {p.act}, observe {p.observe}")
         return "\n".join(lines)
@@ -197,4 +200,10 @@ def explain(game, first, second, rng, *, callback=None, compiled: bool = True) -
         reasons.append("the same object plays both sides")
     for side, p in zip(("first", "second"), players, strict=True):
         reasons += [f"{side} player: {r}" for r in p.reasons]
-    return Plan(LOCK_STEP if reasons else LOOP, tuple(reasons), players)
+    notes = []
+    if not reasons:
+        for side, player in zip(("first", "second"), (first, second), strict=True):
+            note = getattr(player, "_refresh_note", lambda: None)()
+            if note:
+                notes.append(f"{side} player: {note}")
+    return Plan(LOCK_STEP if reasons else LOOP, tuple(reasons), players, tuple(notes))

@@ -215,8 +215,8 @@ def _offer(s, d, i, distance, best, marked, dirty, n_dirty):
 
 @numba.njit(cache=True, _nrt=False)
 def _update_session(counts, codes, origin, action, role, known, distance, best, head,
-                    link, policy, margins, m0, stale, new, seed_d, order, hist, queue, queue_d, dirty,
-                    marked):
+                    link, policy, margins, m0, stale, new, seed_d, order, hist, queue,
+                    queue_d, dirty, marked):
     """One session's refresh, incremental: the same ``policy (S,)`` (and its eq. 6
     ``margins (S, O)`` from ``m0 (S, A, O)``) as :func:`_session_policy` on ``counts``
     (flat ``(n,)``), from what the previous refresh left.
@@ -395,9 +395,9 @@ def _refresh_hook(data: tuple):
 def _step_arrays(view: TabularGame) -> tuple:
     """What the refresh reads of each flat step ``i`` of ``(S, A, O, K)``, int32 ``(n,)``
     each: its code (:func:`_step_codes`), its state and its action (``i // (A O K)`` and
-    the next digit: looked up, as a 64-bit division by a number known only at run time
-    took about 40 ns, most of the refresh's time)."""
-    S, A, O, K = view.next_state.shape
+    the next digit: looked up rather than divided, a 64-bit division by a number known
+    only at run time taking tens of cycles)."""
+    _, A, O, K = view.next_state.shape
     ids = np.arange(view.next_state.size)
     codes = _step_codes(view.next_state, view.reward, view.terminal).reshape(-1)
     return (codes, (ids // (A * O * K)).astype(np.int32),

@@ -429,7 +429,9 @@ def check_stochastic_convergence(spec, learner, power, gamma, *, min_visits, max
     hypothesis.assume(agent.visits.min() >= min_visits)
     tolerance = stochastic_tolerance(history, rate, gamma, target_spread(game, solution, gamma))
     errors = history[-1].errors
-    assert np.all(tolerance < history[0].errors)  # the claim says something
+    # an example whose bound is looser than the initial error says nothing (a precondition
+    # of the example, not a property of the learner: e.g. a game whose Q starts near Q*)
+    hypothesis.assume(np.all(tolerance < history[0].errors))
     assert np.all(errors <= tolerance), (errors, tolerance)
     check_exploitability(game, agent, solution, errors)
     return errors, tolerance

@@ -577,9 +577,10 @@ def test_a_misleading_learned_heuristic_does_not_prevent_convergence(spec):
 @pytest.mark.parametrize("side", [0, 1])
 def test_exploration_on_the_session_loop_gives_lock_steps_bits(moves, side):
     """The session loop counts the successors (the learner's view, either side) and
-    refreshes between chunks: the same outcomes, tables, counts, policies and streams as
-    lock-step, in one call and in chunks that cut across the refreshes, on one thread or
-    two (which play the sessions chunk by chunk)."""
+    calls the heuristic's compiled refresh at the games where lock-step refreshes: the
+    same outcomes, tables, counts, policies and streams as lock-step, in one call and in
+    calls that cut across the refreshes, on one thread or two (each with its own work
+    arrays)."""
     game = soccer(moves=moves)
 
     def run(compiled, sizes, threads=1):
@@ -601,6 +602,86 @@ def test_exploration_on_the_session_loop_gives_lock_steps_bits(moves, side):
     for sizes, threads in (([10], 1), ([4, 6], 1), ([1, 1, 8], 1), ([10], 2), ([4, 6], 2)):
         for a, b in zip(reference, run(True, sizes, threads), strict=True):
             np.testing.assert_array_equal(a, b)
+
+
+def _failing_refresh(b, worker, data):
+    return 7
+
+
+def test_the_compiled_refresh_inside_the_loop_is_the_refresh_between_chunks():
+    """Both learners learning a heuristic from exploration, refreshed by the loop itself
+    (compiled_refresh), by Python between chunks (a subclass that overrides refresh, which
+    the compiled refresh would bypass: the plan says so) and in lock-step: the same
+    bits. A compiled refresh that reports a failure stops play with an error; one that
+    does not have the signature of its data is refused before play."""
+    import numba
+
+    from haml.heuristic import refresh_signature
+
+    game = soccer(moves="simultaneous")
+
+    class OwnRefresh(ExplorationHeuristic):
+        def refresh(self, sessions, q=None):
+            super().refresh(sessions, q)
+
+    def run(cls, compiled, threads=1):
+        heuristics = [cls.for_game(game, side, refresh_every=2) for side in (0, 1)]
+        players = [hammq(game, h, player=side) for side, h in enumerate(heuristics)]
+        rng = SessionStreams.from_seed(3, 3)
+        plan = explain(game, *players, rng, compiled=compiled)
+        assert (plan.path == "session loop") is compiled
+        if compiled:
+            where = "inside the loop" if cls is ExplorationHeuristic else \
+                "between chunks of play, in Python: OwnRefresh overrides refresh"
+            assert len(plan.notes) == 2 and all(where in n for n in plan.notes), plan.notes
+        out = play(game, *players, 9, rng, progress=False, compiled=compiled,
+                   threads=threads)
+        return (out.returns, out.lengths, *(p.table for p in players),
+                *(h.policy() for h in heuristics), *(h.successor_counts() for h in heuristics),
+                rng.random((3, 2)))
+
+    reference = run(ExplorationHeuristic, False)
+    assert all((reference[i] >= 0).any() for i in (4, 5))
+    for cls, threads in ((ExplorationHeuristic, 1), (ExplorationHeuristic, 2),
+                         (OwnRefresh, 1)):
+        for a, b in zip(reference, run(cls, True, threads), strict=True):
+            np.testing.assert_array_equal(a, b)
+
+    class Failing(ExplorationHeuristic):
+        def compiled_refresh(self, workers=1):
+            data = super().compiled_refresh(workers)[1]
+            return numba.cfunc(refresh_signature(data))(_failing_refresh), data
+
+    learner = hammq(game, Failing.for_game(game, 0, refresh_every=2))
+    assert "inside the loop" in explain(game, learner, UniformRandom(5),
+                                        SessionStreams.from_seed(0, 2)).notes[0]
+    with pytest.raises(RuntimeError, match="compiled refresh returned status 7"):
+        play(game, learner, UniformRandom(5), 4, SessionStreams.from_seed(0, 2),
+             progress=False)
+
+    class NotACfunc(ExplorationHeuristic):
+        def compiled_refresh(self, workers=1):
+            return _failing_refresh, super().compiled_refresh(workers)[1]
+
+    class OtherData(ExplorationHeuristic):
+        def compiled_refresh(self, workers=1):
+            refresh, data = super().compiled_refresh(workers)
+            return refresh, data[:-1]
+
+    class NotAPair(ExplorationHeuristic):
+        def compiled_refresh(self, workers=1):
+            return None
+
+    for cls, match in ((NotACfunc, "numba.cfunc"), (OtherData, "signature"),
+                       (NotAPair, "must return")):
+        learner = hammq(game, cls.for_game(game, 0, refresh_every=2))
+        with pytest.raises(TypeError, match=match):
+            play(game, learner, UniformRandom(5), 4, SessionStreams.from_seed(0, 2),
+                 progress=False)
+    with pytest.raises(RuntimeError, match="reset"):
+        ExplorationHeuristic.for_game(game, 0).compiled_refresh()
+    with pytest.raises(TypeError, match="tuple"):
+        refresh_signature([np.zeros(2)])
 
 
 def test_a_refresh_that_replaces_its_arrays_plays_the_same_bits_on_the_loop():

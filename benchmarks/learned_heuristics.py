@@ -3,10 +3,13 @@
 HAMMQ (the paper's parameters) against a uniform random opponent on Littman's soccer, a
 batch of B sessions (30 by default), whole sessions of 5000 games (500 matches of 10):
 one JSON line per heuristic ``{"heuristic": ..., "path": ..., "session_steps_per_s": x,
-"ratio_to_figure2": r, ...}``, where ``path`` is the one :func:`haml.explain` gives and
-``ratio_to_figure2`` is this heuristic's session-steps per second over the figure-2
-heuristic's, measured in the same run (issue 12 asks for at least 1 / 1.5 = 0.67). Each
-measurement runs in a fresh process, timed from the players' reset to the end of play.
+"ratio_to_figure2": r, "ratios_by_round": [...], ...}``, where ``path`` is the one
+:func:`haml.explain` gives. Each measurement runs in a fresh process, timed from the
+players' reset to the end of play; ``--repeat`` rounds each measure every heuristic once,
+in turn (so the machine's other work falls on all of them alike). A heuristic's
+``session_steps_per_s`` is its best round's, ``ratio_to_figure2`` that over the figure-2
+heuristic's best (issue 12 asks for at least 1 / 1.5 = 0.67), and ``ratios_by_round``
+each round's ratio to that round's figure-2 measurement.
 
 The transferred and case-based heuristics come from a Minimax-Q learner trained first
 (``--source-games`` games per session, saved with haml.persist; its greedy policy's
@@ -14,7 +17,7 @@ games give the cases); the heuristic from exploration is rebuilt every
 ``--refresh-every`` games.
 
 Run:  python benchmarks/learned_heuristics.py [--sessions 30] [--games 5000]
-          [--moves alternating] [--refresh-every 100]
+          [--moves alternating] [--refresh-every 100] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -108,9 +111,13 @@ def main() -> None:
                         choices=["alternating", "simultaneous"])
     parser.add_argument("--refresh-every", type=int, default=100)
     parser.add_argument("--source-games", type=int, default=2000)
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="rounds, each measuring every heuristic once (default 3)")
     parser.add_argument("--one", nargs=2, metavar=("HEURISTIC", "FOLDER"),
                         help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.repeat < 1:
+        parser.error(f"--repeat must be at least 1, got {args.repeat}")
     if args.one:
         kind, folder = args.one
         print(json.dumps(measure(kind, Path(folder), args.moves, args.sessions, args.games,
@@ -119,17 +126,26 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         prepare(folder, args.moves, args.source_games)
-        base = None
+        rounds = []
+        for _ in range(args.repeat):
+            rows = {}
+            for kind in HEURISTICS:
+                cmd = [sys.executable, str(Path(__file__).resolve()), "--one", kind,
+                       str(folder), "--sessions", str(args.sessions), "--games",
+                       str(args.games), "--moves", args.moves, "--refresh-every",
+                       str(args.refresh_every)]
+                out = subprocess.run(cmd, capture_output=True, text=True, check=True)
+                rows[kind] = json.loads(out.stdout.strip().splitlines()[-1])
+            rounds.append(rows)
+        best = {kind: max((r[kind] for r in rounds), key=lambda x: x["session_steps_per_s"])
+                for kind in HEURISTICS}
         for kind in HEURISTICS:
-            cmd = [sys.executable, str(Path(__file__).resolve()), "--one", kind, str(folder),
-                   "--sessions", str(args.sessions), "--games", str(args.games), "--moves",
-                   args.moves, "--refresh-every", str(args.refresh_every)]
-            out = subprocess.run(cmd, capture_output=True, text=True, check=True)
-            row = json.loads(out.stdout.strip().splitlines()[-1])
-            base = base or row["session_steps_per_s"]
-            row["ratio_to_figure2"] = row["session_steps_per_s"] / base
+            row = dict(best[kind])
+            row["ratio_to_figure2"] = (row["session_steps_per_s"]
+                                       / best["figure2"]["session_steps_per_s"])
+            row["ratios_by_round"] = [r[kind]["session_steps_per_s"]
+                                      / r["figure2"]["session_steps_per_s"] for r in rounds]
             print(json.dumps(row), flush=True)
-
 
 if __name__ == "__main__":
     main()

@@ -140,11 +140,12 @@ class LearningHeuristic(Heuristic, Protocol):
 # - ``refresh_every: int``: its sparse form changes only when a session has just finished
 #   a multiple of this many games (the learner's games clock). The learner then calls
 #   ``refresh(sessions (n,) int64, q (B, S, A, O))`` with those sessions and its current
-#   Q: in lock-step right after the transition that ends the game, on the session loop
-#   between chunks of ``refresh_every`` games (which play exactly as one call). A
-#   session's refresh must read and write only that session's rows: lock-step refreshes
-#   each session at its own step, and the session loop plays all the chunks of one
-#   session (refreshing it between them) before the next session starts.
+#   Q: in lock-step right after the transition that ends the game; on the session loop
+#   the loop calls its compiled refresh there (``compiled_refresh`` below), or, without
+#   one, ``refresh`` runs between chunks of ``refresh_every`` games (which play exactly
+#   as one call). A session's refresh must read and write only that session's rows:
+#   lock-step refreshes each session at its own step, and the session loop plays all the
+#   chunks of one session (refreshing it between them) before the next session starts.
 # - ``successor_counts() -> counts (B, S, A, O, K) int32``: everything its ``observe``
 #   learns is ``counts[b, s, a, o, k] += 1`` for each active transition (a count stops at
 #   ``2**31 - 1``, haml.kernels.tables.COUNT_MAX), ``k`` the first

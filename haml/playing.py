@@ -495,7 +495,9 @@ def _session_kernels(game, first, second, rng, n_sessions, callback=None):
 def _play_chunks(game, players, kernels, n_games, streams, states, out_ret, out_len,
                  out_term, bar, threads):
     """``play``'s compiled run, in chunks that end where a learner's heuristic refreshes
-    its sparse form (every ``refresh_every`` games; one chunk when none does).
+    its sparse form in Python (every ``refresh_every`` games; one chunk when none does,
+    or when each one that refreshes gives a compiled refresh, which the loop calls
+    itself at those games: ``compiled_refresh``, haml/heuristic.py).
 
     ``play(n)`` then ``play(m, reset_players=False)`` plays exactly the games of
     ``play(n + m)`` (tests/test_chunks.py), so the chunks play one call's games; after

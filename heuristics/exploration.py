@@ -28,17 +28,21 @@ overrides it where its differences have grown beyond that.
 
 Between refreshes H is fixed, one action per state and session: a sparse form with a
 per-session policy ``(B, S)``. So the learner runs it on the compiled session loop, which
-counts the successors in place and refreshes the policy between chunks of
-``refresh_every`` games (docs/learned-heuristics.md); in lock-step the counts come from
-:meth:`ExplorationHeuristic.observe`. Both give the same bits.
+counts the successors in place and calls the heuristic's compiled refresh itself
+(:meth:`ExplorationHeuristic.compiled_refresh`, a ``numba.cfunc``) at the games where
+lock-step refreshes (docs/learned-heuristics.md); in lock-step the counts come from
+:meth:`ExplorationHeuristic.observe` and the learner calls :meth:`~ExplorationHeuristic.refresh`.
+Both run the same compiled refresh and give the same bits.
 
 A refresh does not start over: the model only gains steps, so distances only shrink, and
-each session keeps what its last refresh found (which steps it had, its distances, each
-state's observed predecessors). The steps seen since then lower distances from where
-they enter, and only the states they reach are looked at again: the same policy as
-:func:`shortest_path_policy` on all the counts (tests/test_learned_heuristics.py), at a
-fraction of its cost (10.6 ms for 30 sessions of 1520 states before; about 1.6 ms, 55 µs a
-session, on average over a run of 5000 games at K = 100).
+each session keeps what its last refresh found (which steps it had, one bit each, its
+distances and best steps, each state's observed predecessors). The steps seen since then
+offer their states shorter paths, and a search in order of distance spreads them to the
+states they shorten, each once: the same policy as :func:`shortest_path_policy` on all
+the counts (tests/test_learned_heuristics.py), at a fraction of its cost (10.6 ms for 30
+sessions of 1520 states; about 20 µs a session on average over a run of 5000 games at
+K = 100, 7.5 % of that run's time inside the loop, most of it the scan of the counts for
+new steps).
 """
 
 from __future__ import annotations

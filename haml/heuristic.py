@@ -160,7 +160,9 @@ class LearningHeuristic(Heuristic, Protocol):
 #   signature :func:`refresh_signature` ``(data)`` (cached: ``cache=True``), ``data`` a
 #   tuple of arrays it reads and writes, including the sparse form's (written in place:
 #   the loop reads those very arrays). A non-zero status stops play with an error. It is
-#   not used when a subclass overrides ``refresh`` (the loop would bypass it).
+#   not used when a subclass overrides ``refresh`` (the loop would bypass it). Compiled
+#   code checks no bounds: the refresh must index only within its arrays' shapes (the
+#   loop passes ``b`` in ``[0, B)`` and ``worker`` in ``[0, workers)``).
 
 def refresh_signature(data: tuple):
     """The numba signature of a compiled refresh over ``data`` (a tuple of arrays):

@@ -11,6 +11,7 @@ wrong, and returns None when the part conforms. Use them in your own test suite:
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from haml.game import BOTH, FIRST, SECOND, TabularGame, compile_game
@@ -199,6 +200,9 @@ def check_heuristic(heuristic, game: TabularGame, *, player: int = 0, n_sessions
     ``values(states (B,), q (B, A, O))`` must return a finite ``(B, A, O)`` array, the same
     for the same arguments, and must not write to ``q``. When the provider has
     ``reset(q, rng)`` and ``observe(transition)``, they are called as a learner would.
+    When it has ``refresh(sessions, q)`` and ``compiled_refresh(workers)``
+    (haml/heuristic.py), the compiled refresh of each session must return 0 and leave the
+    same sparse form as ``refresh`` on a copy of the provider (``copy.deepcopy``).
     """
     from haml.heuristic import Transition
 
@@ -232,6 +236,41 @@ def check_heuristic(heuristic, game: TabularGame, *, player: int = 0, n_sessions
             heuristic.observe(Transition(states, a, o, sign * r, s2, done,
                                          np.zeros(n_sessions, bool), np.ones(n_sessions, bool)))
         states = np.where(done, game.reset(n_sessions, rng), s2)
+    if callable(getattr(heuristic, "compiled_refresh", None)) and callable(
+            getattr(heuristic, "refresh", None)):
+        _check_compiled_refresh(heuristic, q0)
+
+
+def _check_compiled_refresh(heuristic, q0) -> None:
+    """The compiled refresh against ``refresh``, session by session, from the same state."""
+    import copy
+
+    from haml.heuristic import refresh_signature
+
+    twin = copy.deepcopy(heuristic)
+    sessions = np.arange(q0.shape[0])
+    twin.refresh(sessions, q0)
+    refresh, data = heuristic.compiled_refresh(1)
+    if getattr(refresh, "_sig", None) != refresh_signature(data):
+        raise ConformanceError("compiled_refresh must give a numba.cfunc of signature "
+                               "haml.heuristic.refresh_signature(data) and its data")
+    for b in sessions:
+        status = _call_refresh(refresh, int(b), 0, data)
+        if status != 0:
+            raise ConformanceError(f"the compiled refresh of session {b} returned status "
+                                   f"{status}, not 0")
+    for name, x, y in zip(("policy", "margins"), heuristic.sparse_form(), twin.sparse_form(),
+                          strict=True):
+        if not np.array_equal(x, y):
+            raise ConformanceError(f"the compiled refresh left a sparse form whose {name} "
+                                   f"differs from refresh's")
+
+
+@numba.njit(cache=True)
+def _call_refresh(refresh, b, worker, data):
+    """``refresh(b, worker, data)`` from Python: a cfunc over a tuple of arrays is called
+    from compiled code."""
+    return refresh(b, worker, data)
 
 
 def check_player(make_player, game: TabularGame, *, player: int = 0, n_sessions: int = 3,

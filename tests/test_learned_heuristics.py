@@ -749,13 +749,38 @@ def test_the_loop_counts_only_for_a_counting_heuristic():
         hammq(game, ExplorationHeuristic.for_game(soccer(moves="simultaneous"), 0))
 
 
+def _lazy_refresh(b, worker, data):
+    return 0
+
+
 def test_the_learned_heuristics_pass_the_conformance_check():
-    from haml.testing import check_heuristic
+    """Including the compiled refresh against refresh; one that does nothing, or reports a
+    failure, does not pass."""
+    import numba
+
+    from haml.heuristic import refresh_signature
+    from haml.testing import ConformanceError, check_heuristic
 
     game = soccer()
     check_heuristic(ExplorationHeuristic.for_game(game, 0, refresh_every=2), game)
     check_heuristic(ExplorationHeuristic.for_game(game, 1, refresh_every=2), game, player=1)
     check_heuristic(transfer_heuristic(game, np.zeros(game.n_states, np.int64)), game)
+
+    class Lazy(ExplorationHeuristic):
+        def compiled_refresh(self, workers=1):
+            data = super().compiled_refresh(workers)[1]
+            return numba.cfunc(refresh_signature(data))(_lazy_refresh), data
+
+    with pytest.raises(ConformanceError, match="policy differs"):
+        check_heuristic(Lazy.for_game(game, 0, refresh_every=2), game)
+
+    class Failing(ExplorationHeuristic):
+        def compiled_refresh(self, workers=1):
+            data = super().compiled_refresh(workers)[1]
+            return numba.cfunc(refresh_signature(data))(_failing_refresh), data
+
+    with pytest.raises(ConformanceError, match="status 7"):
+        check_heuristic(Failing.for_game(game, 0, refresh_every=2), game)
 
 
 def test_the_planner_explains_a_counting_heuristic_without_refresh():

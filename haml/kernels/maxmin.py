@@ -31,6 +31,31 @@ def maxmin_one(x, A, O):
     return best, arg, finite
 
 
+@numba.njit(cache=True, inline="always")
+def maxmin_suggested_one(x, h, A, O, xi, margins):
+    """:func:`maxmin_one` on eq. 5's scores of one state with a sparse heuristic, without
+    writing them: ``x (A*O,)`` is Q, and row ``h`` gets ``+ xi * margins[o]`` (the sums of
+    :func:`haml.kernels.tables.add_margins_one`, the same bits)."""
+    best = -np.inf
+    arg = 0
+    finite = True
+    for a in range(A):
+        worst = np.inf
+        base = a * O
+        for o in range(O):
+            v = x[base + o]
+            if a == h:
+                v += xi * margins[o]
+            if not np.isfinite(v):
+                finite = False
+            if v < worst:
+                worst = v
+        if worst > best:
+            best = worst
+            arg = a
+    return best, arg, finite
+
+
 @numba.njit(cache=True)
 def maxmin_batch(m):
     n, A, O = m.shape

@@ -38,6 +38,7 @@ import attrs
 import numba
 import numpy as np
 
+from haml.kernels.maxmin import maxmin_suggested_one
 from haml.kernels.sampling import epsilon_greedy_one, inverse_cdf, uniform_action
 from haml.kernels.schedules import compiled_log, schedule_value
 from haml.kernels.simplex import simplex_work
@@ -317,6 +318,14 @@ def _act(p, table, role, policy, margins, probs, b, s, n_steps, n_games, u0, u1,
     epsilon = schedule_value(p.eps_form, n_games if p.eps_form[4] else n_steps)
     if p.heuristic and policy[s] >= 0:
         xi = schedule_value(p.xi_form, n_games if p.xi_form[4] else n_steps)
+        if xi != 0.0 and not _simplex_here(p, role, s) and policy[s] < A:
+            # eq. 5 by eq. 3: the argmax of the scores read in place (its one-hot strategy
+            # gives the argmax unless the action explores); a non-finite score goes the
+            # general way below, to the solver object
+            _, arg, finite = maxmin_suggested_one(table[b, s], policy[s], A, O, xi,
+                                                  margins[b, s])
+            if finite:
+                return uniform_action(u1, A) if u0 < epsilon else arg
         if xi != 0.0:  # eq. 5: the maximin strategy of Q + xi H
             for i in range(c):
                 mf[i] = table[b, s, i]

@@ -446,3 +446,27 @@ def test_warm_started_solves_keep_every_v_the_value_of_its_q(make):
     np.testing.assert_allclose(learner.table[:, :, A * O].reshape(-1), v, rtol=0, atol=1e-9)
     got = learner.table[:, :, A * O + 1:A * O + 1 + A].reshape(-1, A)
     assert np.all(np.einsum("na,nao->no", got, q).min(axis=1) >= v - 1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(data=st.data(), A=st.integers(1, 6), O=st.integers(1, 6))
+def test_the_suggested_maxmin_in_place_is_add_margins_then_maxmin(data, A, O):
+    """The loop's action choice with a suggestion where eq. 3 solves reads the scores in
+    place (kernels.maxmin.maxmin_suggested_one): the same value, argmax (ties to the
+    lowest) and finiteness as writing them out with add_margins_one and solving them with
+    maxmin_one, on scores with ties and non-finite entries."""
+    from haml.kernels.maxmin import maxmin_one, maxmin_suggested_one
+    from haml.kernels.tables import add_margins_one
+
+    entries = st.one_of(st.sampled_from([0.0, 1.0, -1.0, np.inf, -np.inf, np.nan]),
+                        st.floats(-1e3, 1e3))
+    x = np.array(data.draw(st.lists(entries, min_size=A * O, max_size=A * O)))
+    margins = np.array(data.draw(st.lists(entries, min_size=O, max_size=O)))
+    h = data.draw(st.integers(-1, A - 1))
+    xi = data.draw(st.sampled_from([0.5, 1.0, 3.0]))
+    written = x.copy()
+    add_margins_one(written, h, A, O, xi, margins)
+    expected = maxmin_one(written, A, O)
+    got = maxmin_suggested_one(x, h, A, O, xi, margins)
+    assert got[1:] == expected[1:]
+    np.testing.assert_array_equal(got[0], expected[0])

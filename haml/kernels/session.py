@@ -10,7 +10,9 @@ compiled call per session plays all of its games.
 Nothing is computed differently. The loop calls the very kernels the lock-step path calls
 (:mod:`haml.kernels`: ``step_one``, ``epsilon_greedy_one``, ``uniform_action``,
 ``solve_one``, ``store_solution``, ``slice_update``, ``learning_rate_one``,
-``schedule_value``), and it draws each session's
+``schedule_value``; the one exception, eq. 5 by eq. 3 where a heuristic suggests an
+action, reads the scores in place by ``maxmin_suggested_one``, the same sums and the
+same argmax as ``add_margins_one`` then ``maxmin_one``), and it draws each session's
 uniforms from that session's Generator in the order and with the buffer rule of
 ``SessionStreams``; a session that is done draws nothing more (lock-step pauses its
 stream). So the outcomes, the learners' tables and step counts, and the

@@ -13,29 +13,14 @@ import numpy as np
 def maxmin_one(x, A, O):
     """Eq. 3 on one flat matrix ``x (A*O,)``: value, argmax row (ties to the lowest) and
     whether an entry is not finite. The one definition every compiled path shares."""
-    best = -np.inf
-    arg = 0
-    finite = True
-    for a in range(A):
-        worst = np.inf
-        base = a * O
-        for o in range(O):
-            v = x[base + o]
-            if not np.isfinite(v):
-                finite = False
-            if v < worst:
-                worst = v
-        if worst > best:
-            best = worst
-            arg = a
-    return best, arg, finite
+    return maxmin_suggested_one(x, -1, A, O, 0.0, x)  # (no row suggested: x only read)
 
 
 @numba.njit(cache=True, inline="always")
 def maxmin_suggested_one(x, h, A, O, xi, margins):
     """:func:`maxmin_one` on eq. 5's scores of one state with a sparse heuristic, without
     writing them: ``x (A*O,)`` is Q, and row ``h`` gets ``+ xi * margins[o]`` (the sums of
-    :func:`haml.kernels.tables.add_margins_one`, the same bits)."""
+    :func:`haml.kernels.tables.add_margins_one`, the same bits); ``h = -1``: none."""
     best = -np.inf
     arg = 0
     finite = True

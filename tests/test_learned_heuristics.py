@@ -766,21 +766,15 @@ def test_the_learned_heuristics_pass_the_conformance_check():
     check_heuristic(ExplorationHeuristic.for_game(game, 1, refresh_every=2), game, player=1)
     check_heuristic(transfer_heuristic(game, np.zeros(game.n_states, np.int64)), game)
 
-    class Lazy(ExplorationHeuristic):
-        def compiled_refresh(self, workers=1):
-            data = super().compiled_refresh(workers)[1]
-            return numba.cfunc(refresh_signature(data))(_lazy_refresh), data
+    for body, match in ((_lazy_refresh, "policy differs"), (_failing_refresh, "status 7")):
 
-    with pytest.raises(ConformanceError, match="policy differs"):
-        check_heuristic(Lazy.for_game(game, 0, refresh_every=2), game)
+        class Hooked(ExplorationHeuristic):
+            def compiled_refresh(self, workers=1, body=body):
+                data = super().compiled_refresh(workers)[1]
+                return numba.cfunc(refresh_signature(data))(body), data
 
-    class Failing(ExplorationHeuristic):
-        def compiled_refresh(self, workers=1):
-            data = super().compiled_refresh(workers)[1]
-            return numba.cfunc(refresh_signature(data))(_failing_refresh), data
-
-    with pytest.raises(ConformanceError, match="status 7"):
-        check_heuristic(Failing.for_game(game, 0, refresh_every=2), game)
+        with pytest.raises(ConformanceError, match=match):
+            check_heuristic(Hooked.for_game(game, 0, refresh_every=2), game)
 
 
 def test_the_planner_explains_a_counting_heuristic_without_refresh():

@@ -26,6 +26,7 @@ __all__ = [
     "Transition",
     "add_policy_margins",
     "add_session_policy_margins",
+    "check_compiled_refresh",
     "check_sparse_form",
     "check_transition",
     "count_successors",
@@ -175,6 +176,30 @@ def refresh_signature(data: tuple):
     if not isinstance(data, tuple):
         raise TypeError(f"data must be a tuple of arrays, got {type(data).__name__}")
     return types.int64(types.int64, types.int64, numba.typeof(data))
+
+
+def check_compiled_refresh(out, heuristic) -> tuple:
+    """``heuristic.compiled_refresh(workers)``'s return ``out`` checked: ``(refresh, data)``
+    with ``refresh`` a ``numba.cfunc`` of signature :func:`refresh_signature` ``(data)``;
+    raises a TypeError naming ``heuristic`` otherwise (the loop calls it with these very
+    arguments, compiled, where a mismatch would not be caught)."""
+    import numba
+    from numba.core.ccallback import CFunc  # the type of numba.cfunc's objects
+
+    name = type(heuristic).__name__
+    if not (isinstance(out, tuple) and len(out) == 2):
+        raise TypeError(f"heuristic {name}.compiled_refresh() must return (refresh, data), "
+                        f"got {out!r}")
+    refresh, data = out
+    signature = getattr(refresh, "_sig", None)  # a cfunc's signature (no public name)
+    if not (isinstance(refresh, CFunc) and isinstance(data, tuple)
+            and signature == refresh_signature(data)):
+        kind = numba.typeof(data) if isinstance(data, tuple) else type(data).__name__
+        raise TypeError(f"heuristic {name}.compiled_refresh() must give a numba.cfunc of "
+                        f"signature haml.heuristic.refresh_signature(data) and its data (a "
+                        f"tuple of arrays), got {refresh!r} of signature {signature} for "
+                        f"data of type {kind}")
+    return refresh, data
 
 
 def check_sparse_form(policy, margins, heuristic, n_states: int, n_actions: tuple,

@@ -37,7 +37,6 @@ import math
 from collections.abc import Mapping
 
 import attrs
-import numba
 import numpy as np
 
 from haml.exploration import EpsilonGreedy, Exploration, Greedy
@@ -48,9 +47,9 @@ from haml.heuristic import (
     Transition,
     add_policy_margins,
     add_session_policy_margins,
+    check_compiled_refresh,
     check_sparse_form,
     check_transition,
-    refresh_signature,
 )
 from haml.kernels import tables as k
 from haml.kernels.sampling import epsilon_greedy_batch
@@ -463,22 +462,8 @@ class MinimaxLearner:
         that compiled it, which would be bypassed."""
         if not self._refreshes_inside():
             return None
-        h = self.heuristic
-        out = h.compiled_refresh(workers)
-        name = type(h).__name__
-        if not (isinstance(out, tuple) and len(out) == 2):
-            raise TypeError(f"heuristic {name}.compiled_refresh() must return (refresh, "
-                            f"data), got {out!r}")
-        refresh, data = out
-        signature = getattr(refresh, "_sig", None)  # a numba.cfunc's signature
-        if not (isinstance(refresh, numba.core.ccallback.CFunc) and isinstance(data, tuple)
-                and signature == refresh_signature(data)):
-            raise TypeError(f"heuristic {name}.compiled_refresh() must give a numba.cfunc "
-                            f"of signature haml.heuristic.refresh_signature(data) and its "
-                            f"data (a tuple of arrays), got {refresh!r} of signature "
-                            f"{signature} for data of type "
-                            f"{numba.typeof(data) if isinstance(data, tuple) else type(data)}")
-        return refresh, data
+        return check_compiled_refresh(self.heuristic.compiled_refresh(workers),
+                                      self.heuristic)
 
     def _refreshes_inside(self) -> bool:
         """Whether the session loop calls the heuristic's compiled refresh itself: it has

@@ -245,15 +245,15 @@ def _check_compiled_refresh(heuristic, q0) -> None:
     """The compiled refresh against ``refresh``, session by session, from the same state."""
     import copy
 
-    from haml.heuristic import refresh_signature
+    from haml.heuristic import check_compiled_refresh
 
     twin = copy.deepcopy(heuristic)
     sessions = np.arange(q0.shape[0])
     twin.refresh(sessions, q0)
-    refresh, data = heuristic.compiled_refresh(1)
-    if getattr(refresh, "_sig", None) != refresh_signature(data):
-        raise ConformanceError("compiled_refresh must give a numba.cfunc of signature "
-                               "haml.heuristic.refresh_signature(data) and its data")
+    try:
+        refresh, data = check_compiled_refresh(heuristic.compiled_refresh(1), heuristic)
+    except TypeError as e:
+        raise ConformanceError(str(e)) from None
     for b in sessions:
         status = _call_refresh(refresh, int(b), 0, data)
         if status != 0:

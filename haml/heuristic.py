@@ -11,7 +11,10 @@ from __future__ import annotations
 
 from typing import NamedTuple, Protocol, runtime_checkable
 
+import numba
 import numpy as np
+from numba import types
+from numba.core.ccallback import CFunc  # the type of numba.cfunc's objects
 
 from haml.kernels.tables import (
     add_policy_margins,
@@ -170,9 +173,6 @@ def refresh_signature(data: tuple):
     ``int64(int64 session, int64 worker, typeof(data))``. Build the hook with
     ``numba.cfunc(refresh_signature(data), cache=True)``; a cfunc's signature is a numba
     type, so the session loop compiles (and caches) once per type of data."""
-    import numba
-    from numba import types
-
     if not isinstance(data, tuple):
         raise TypeError(f"data must be a tuple of arrays, got {type(data).__name__}")
     return types.int64(types.int64, types.int64, numba.typeof(data))
@@ -183,9 +183,6 @@ def check_compiled_refresh(out, heuristic) -> tuple:
     with ``refresh`` a ``numba.cfunc`` of signature :func:`refresh_signature` ``(data)``;
     raises a TypeError naming ``heuristic`` otherwise (the loop calls it with these very
     arguments, compiled, where a mismatch would not be caught)."""
-    import numba
-    from numba.core.ccallback import CFunc  # the type of numba.cfunc's objects
-
     name = type(heuristic).__name__
     if not (isinstance(out, tuple) and len(out) == 2):
         raise TypeError(f"heuristic {name}.compiled_refresh() must return (refresh, data), "

@@ -532,21 +532,21 @@ def _play_chunks(game, players, kernels, n_games, streams, states, out_ret, out_
         sizes.append(size)
         done += size
     _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_len,
-                   out_term, bar, threads, refreshing, hooks)
+                   out_term, bar, workers, refreshing, hooks)
 
 
 def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_len,
-                   out_term, bar, threads, refreshing, hooks):
+                   out_term, bar, workers, refreshing, hooks):
     """``play``'s loop, one session at a time (``haml/kernels/session.py``): each session
     plays its chunks of ``sizes`` games, and the players of ``refreshing`` (their sides)
     refresh its heuristic after each one; ``hooks`` has each side's compiled refresh
     ``(refresh, data)`` (or None), which the loop calls itself. With threads, sessions
     play at the same time: chunk by chunk over all of them when there are several chunks,
     so that every session is on the heuristics' current arrays before its next chunk; a
-    compiled refresh gets the slot of the thread that runs it (``worker``)."""
+    compiled refresh gets the slot of the thread that runs it (``worker``); ``workers``
+    threads play, at most one per session."""
     B = len(states)
     refresh_args = tuple(x for hook in hooks for x in (hook or (None, None)))
-    workers = min(threads, B)
     slots: dict[int, int] = {}
     handles = [loop.register_solver(k.solver) for k in kernels]
     lock = threading.Lock()  # a heuristic's refresh is called by one thread at a time
@@ -654,13 +654,13 @@ def _play_sessions(game, players, kernels, sizes, streams, states, out_ret, out_
                 after_chunk(run, c)
             positions[b] = run["position"]
 
-        if threads == 1 or B == 1:
+        if workers == 1:
             for b in range(B):
                 session(b)
         else:
             from concurrent.futures import ThreadPoolExecutor
 
-            with ThreadPoolExecutor(max_workers=min(threads, B)) as pool:
+            with ThreadPoolExecutor(max_workers=workers) as pool:
                 if len(sizes) == 1:
                     for future in [pool.submit(session, b) for b in range(B)]:
                         future.result()

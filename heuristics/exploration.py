@@ -257,7 +257,8 @@ def _update_session(counts, codes, origin, action, role, known, distance, best, 
             start = w * 64
             width = min(64, n - start)
             mask = np.uint64(0)
-            if width == 64:
+            if width == 64:  # (a constant trip count, for the vectoriser; the last word
+                # may be shorter)
                 for k in range(64):
                     mask |= np.uint64(counts[start + k] > 0) << np.uint64(k)
             else:
@@ -499,17 +500,18 @@ class ExplorationHeuristic:
         self._policy = np.full((B, shape[0]), -1, np.int64)
         self._margins = np.zeros((B, shape[0], shape[2]))
         self._m0 = _eq6_all_actions(q, float(self.eta))
-        self._new_model(B)
+        self._new_model(B, stale=False)  # the empty model of the zero counts
 
-    def _new_model(self, B: int) -> None:
-        """The incremental refresh's arrays for ``B`` sessions, stale: the first refresh
-        of each session builds them from its counts."""
+    def _new_model(self, B: int, stale: bool) -> None:
+        """The incremental refresh's arrays for ``B`` sessions: the empty model, which is
+        that of zero counts; ``stale`` has each session's first refresh build it from
+        its counts instead (counts loaded by set_state)."""
         S = self._view.n_states
         n = self._view.next_state.size
         self._model = (np.zeros((B, (n + 63) // 64), np.uint64),
                        np.full((B, S), _NO_PATH, np.int64),
                        np.full((B, S), -1, np.int32), np.full((B, S), -1, np.int32),
-                       np.full((B, n), -1, np.int32), np.ones(B, np.bool_))
+                       np.full((B, n), -1, np.int32), np.full(B, stale, np.bool_))
         self._work = self._work_arrays(1)
 
     def _work_arrays(self, workers: int) -> tuple:
@@ -634,7 +636,7 @@ class ExplorationHeuristic:
         self._policy = state["policy"].copy()
         self._margins = state["margins"].copy()
         self._m0 = state["initial_margins"].copy()
-        self._new_model(B)
+        self._new_model(B, stale=True)
 
     def _check_reset(self):
         if self._counts is None:
